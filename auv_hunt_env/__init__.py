@@ -1,0 +1,54 @@
+"""auv-hunt-env: multi-AUV cooperative target hunting as a PettingZoo environment.
+
+    import auv_hunt_env
+    env = auv_hunt_env.parallel_env()          # ParallelEnv, scenario "comparison"
+    aec = auv_hunt_env.env(scenario="one_target")  # AEC version
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+from pettingzoo.utils import parallel_to_aec
+
+from .config import Circle, HuntConfig, MovingCircle, Polygon
+from .env import AUVHuntEnv
+from .observation import ObservationLayout
+from .scenarios import SCENARIOS, make_scenario
+
+__all__ = [
+    "parallel_env", "env", "raw_env", "AUVHuntEnv", "HuntConfig", "Circle", "Polygon", "MovingCircle",
+    "SCENARIOS", "make_scenario", "ObservationLayout", "ENV_ID", "REGISTRY_ID",
+]
+__version__ = "0.1.0"
+
+ENV_ID = "auv_hunt_v0"
+raw_env = AUVHuntEnv
+
+
+def parallel_env(scenario: str | HuntConfig = "comparison", render_mode: str | None = None, **overrides: Any) -> AUVHuntEnv:
+    """The parallel environment (`scenario` name or `HuntConfig`, `HuntConfig` overrides)."""
+    return AUVHuntEnv(scenario, render_mode=render_mode, **overrides)
+
+
+def env(scenario: str | HuntConfig = "comparison", render_mode: str | None = None, **overrides: Any):
+    """The AEC version: `parallel_to_aec` of `parallel_env` (order-enforcing, as PettingZoo wraps it)."""
+    return parallel_to_aec(parallel_env(scenario, render_mode=render_mode, **overrides))
+
+
+REGISTRY_ID = "auv_hunt/AUVHunt-v0"
+
+
+def _register() -> None:
+    """Register with PettingZoo's registry where the installed version has one:
+    `pettingzoo.env_registry.make("parallel", "auv_hunt/AUVHunt-v0")`."""
+    try:
+        from pettingzoo.env_registry.registration import parallel_registry, register
+    except ImportError:  # PettingZoo without a registry
+        return
+    if REGISTRY_ID not in parallel_registry:
+        register("parallel", REGISTRY_ID, entry_point="auv_hunt_env:parallel_env")
+        register("aec", REGISTRY_ID, entry_point="auv_hunt_env:env")
+
+
+_register()

@@ -1,0 +1,495 @@
+"""AUVHuntEnv: the PettingZoo parallel environment (glue between world, sensing, rules)."""
+
+from __future__ import annotations
+
+import functools
+import math
+from typing import Any
+
+import numpy as np
+from gymnasium import spaces
+from gymnasium.utils import EzPickle, seeding
+from pettingzoo import ParallelEnv
+
+from .config import HuntConfig
+from .layout import Layout, make_layout
+from .observation import ObservationLayout
+from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
+from .scenarios import make_scenario
+from .sensing import ExploredMap, TeamKnowledge, ray_directions, sonar
+from .targets import TargetBehaviour
+from .world import World
+
+__all__ = ["AUVHuntEnv", "DISCRETE_HEADINGS"]
+
+# Discrete(9): 8 headings 45 degrees apart counter-clockwise from +x, then stop.
+DISCRETE_HEADINGS = np.vstack(
+    [np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], axis=1), [[0.0, 0.0]]]
+)
+
+
+class AUVHuntEnv(ParallelEnv, EzPickle):
+    """Multi-AUV cooperative target hunting in a 2-D surface-water area (pymunk).
+
+    A team of AUVs searches a walled square area with obstacles for evading
+    targets and must surround each one with at least `capture_count` working
+    AUVs. Reproduces the setting of Cao et al., Applied Sciences 8(6) 973
+    (2018); see SPEC.md for the precise reading.
+
+    ## Agents
+    `learners="pursuers"` (default): agents `auv_0..auv_{n-1}`, targets run the
+    built-in behaviour (random walk, flee once an AUV is sensed).
+    `learners="targets"`: agents `target_0..`, the pursuers are driven by
+    `pursuer_policy` (an object with `reset(seed)` and `act(observations) ->
+    actions`, fed the pursuers' observations). `learners="all"`: both teams.
+
+    ## Action Space
+    `action_type="continuous"`: `Box(-1, 1, (2,), float32)`, the desired
+    velocity as a fraction of the team's max speed. Each component is clipped to
+    [-1, 1] (infinities included) and a vector longer than 1 is scaled to unit
+    length. NaN, a wrong shape, or a missing or unknown agent raise `ValueError`.
+    `action_type="discrete"`: `Discrete(9)`, headings 0, 45, ..., 315 degrees
+    counter-clockwise from +x at full speed, and 8 = stop.
+    The body reaches the demanded velocity within `accel_time` (default one
+    control step); the ocean current is added on top.
+
+    ## Observation Space
+    One flat float32 `Box`, identical in layout for every agent of a team;
+    `env.unwrapped.observation_layout(team)` names its parts (`decode`,
+    `physical`). Pursuers: own position and velocity, `n_rays` sonar distances,
+    per target (found, caught, relative position, velocity, age of the
+    information; zeros until found), per teammate (working, relative position,
+    velocity), the coarse explored map (fraction explored per cell), time.
+    Targets: own position and velocity, sonar, per AUV (sensed, relative
+    position, velocity; zeros unless within `target_sensing_range`), time.
+
+    ## Rewards
+    Pursuers (each agent): team terms `capture` (`reward_capture` per target
+    caught), `detection` (per target first found), `explore` (times the newly
+    explored fraction of the area), `time` (every step); own terms `collision`
+    (per obstacle or wall contact) and `approach` (per metre closer to the
+    nearest known free target, default weight 0). Targets: `survival` per step
+    free, `caught` once. `infos[agent]["reward_terms"]` names every term.
+
+    ## Starting State
+    Obstacles (fixed by the scenario or drawn per seed: circles and convex
+    polygons, `obstacle_gap` apart), then AUVs and targets uniformly in free
+    space (or at the scenario's positions), every target at least
+    `sensing_range + start_clearance` from every AUV. All bodies at rest.
+
+    ## Episode End
+    Terminated for all: every target caught (success); an AUV touched an
+    obstacle, broken AUV or wall with `collision="fail"`; no working AUV left.
+    A broken AUV is terminated alone (PettingZoo agent death) and stays as an
+    obstacle; so is a caught target when targets are agents. Truncated for all
+    after `max_cycles` steps. At the end every agent's `infos` holds
+    `episode`: success, hunting_time_s, steps, total_path_length_m,
+    collisions, captures, breakdowns, coverage.
+
+    ## Arguments
+    `scenario`: a name of `auv_hunt_env.SCENARIOS` or a `HuntConfig`;
+    `render_mode`: None, "rgb_array" or "human"; `pursuer_policy`: team policy
+    for the pursuers when they are not learners; `**overrides`: any
+    `HuntConfig` field (validated, `ValueError` naming the field).
+    """
+
+    metadata = {
+        "name": "auv_hunt_v0",
+        "render_modes": ["human", "rgb_array"],
+        "render_fps": 20,
+        "is_parallelizable": True,
+    }
+
+    def __init__(self, scenario: str | HuntConfig = "comparison", render_mode: str | None = None,
+                 pursuer_policy: Any = None, **overrides: Any):
+        EzPickle.__init__(self, scenario, render_mode, pursuer_policy, **overrides)
+        if render_mode not in (None, *self.metadata["render_modes"]):
+            raise ValueError(f"render_mode must be one of {[None, *self.metadata['render_modes']]}, got {render_mode!r}")
+        cfg = scenario.replace(**overrides) if isinstance(scenario, HuntConfig) else make_scenario(scenario, **overrides)
+        if cfg.learners == "targets":
+            if pursuer_policy is None or not all(callable(getattr(pursuer_policy, m, None)) for m in ("reset", "act")):
+                raise ValueError(
+                    "pursuer_policy: learners='targets' needs a team policy for the pursuers, an object with "
+                    f"reset(seed) and act(observations) -> actions (e.g. baselines.make('ipf')), got {pursuer_policy!r}"
+                )
+        self.config = cfg
+        self.render_mode = render_mode
+        self.pursuer_policy = pursuer_policy
+        self.auv_names = [f"auv_{i}" for i in range(cfg.n_auvs)]
+        self.target_names = [f"target_{j}" for j in range(cfg.n_targets)]
+        self.pursuers_learn = cfg.learners in ("pursuers", "all")
+        self.targets_learn = cfg.learners in ("targets", "all")
+        self.possible_agents = (self.auv_names if self.pursuers_learn else []) + (
+            self.target_names if self.targets_learn else [])
+        self.agents: list[str] = []
+        self._layouts = {"pursuers": ObservationLayout("pursuers", cfg), "targets": ObservationLayout("targets", cfg)}
+        self._obs_space = {t: lay.space() for t, lay in self._layouts.items()}
+        if cfg.action_type == "continuous":
+            self._act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
+        else:
+            self._act_space = spaces.Discrete(len(DISCRETE_HEADINGS))
+        self._rays = ray_directions(cfg.n_rays)
+        self._others = np.array([[j for j in range(cfg.n_auvs) if j != i] for i in range(cfg.n_auvs)],
+                                dtype=np.intp).reshape(cfg.n_auvs, cfg.n_auvs - 1)
+        self.state_space = self._make_state_space()
+        self.np_random, _ = seeding.np_random(None)
+        self.world: World | None = None
+        self._renderer = None
+
+    # spaces ---------------------------------------------------------------
+    def _team(self, agent: str) -> str:
+        return "pursuers" if agent.startswith("auv_") else "targets"
+
+    @functools.cache
+    def observation_space(self, agent: str) -> spaces.Box:
+        if agent not in self.possible_agents:
+            raise ValueError(f"agent {agent!r} is not one of {self.possible_agents}")
+        return self._obs_space[self._team(agent)]
+
+    @functools.cache
+    def action_space(self, agent: str) -> spaces.Space:
+        if agent not in self.possible_agents:
+            raise ValueError(f"agent {agent!r} is not one of {self.possible_agents}")
+        return self._act_space
+
+    def observation_layout(self, team: str = "pursuers") -> ObservationLayout:
+        """The named parts of a team's observation ('pursuers' or 'targets')."""
+        if team not in self._layouts:
+            raise ValueError(f"team must be 'pursuers' or 'targets', got {team!r}")
+        return self._layouts[team]
+
+    # reset ----------------------------------------------------------------
+    def reset(self, seed: int | None = None, options: dict | None = None):
+        if seed is not None:
+            self.np_random, _ = seeding.np_random(seed)
+        cfg = self.config
+        rng = self.np_random
+        self.layout: Layout = make_layout(cfg, rng)
+        self.world = World(cfg, self.layout)
+        self.polys = self.layout.polygon_set()
+        self.explored = ExploredMap(cfg, self.layout.circles, self.polys)
+        self.knowledge = TeamKnowledge(cfg.n_targets, cfg.sensing_range)
+        self.targets = TargetBehaviour(cfg)
+        self.targets.reset(rng)
+        self.hold = np.zeros(cfg.n_targets, int)
+        self.steps = 0
+        self.n_collisions = 0
+        self.n_breakdowns = 0
+        self.caught_at = np.full(cfg.n_targets, np.nan)
+        self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
+        self.explored.mark(self.world.auv_pos)
+        self.knowledge.update(self.world.auv_pos, self.world.auv_working, self.world.target_pos,
+                              self.world.target_vel, 0.0)
+        self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
+        self._near_target = self._nearest_known_target_distance()
+        self.agents = self.possible_agents[:]
+        self._pursuer_obs_all = self._pursuer_observations()
+        if self.pursuer_policy is not None and not self.pursuers_learn:
+            self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
+        self.trails: list[np.ndarray] = [np.vstack([self.world.auv_pos, self.world.target_pos])]
+        if self._renderer is not None:
+            self._renderer.reset()
+        obs = self._observations(self.agents)
+        infos = {a: {} for a in self.agents}
+        if self.render_mode == "human":
+            self.render()
+        return obs, infos
+
+    # step -----------------------------------------------------------------
+    def step(self, actions: dict):
+        if self.world is None:
+            raise RuntimeError("call reset() before step()")
+        if not self.agents:
+            raise RuntimeError("the episode has ended: call reset()")
+        cfg, w = self.config, self.world
+        self._check_keys(actions)
+        auv_cmd = (self._commands(actions, self.auv_names, cfg.auv_speed) if self.pursuers_learn
+                   else self._scripted_pursuers())
+        if self.targets_learn:
+            target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
+        else:
+            target_cmd = self.targets.act(self.np_random, w.target_pos, w.auv_pos, w.auv_working,
+                                          w.obstacle_circles(), self.polys)
+        contacts_set = w.step(auv_cmd, target_cmd)
+        self.steps += 1
+        t = w.time
+        contacts = np.zeros(cfg.n_auvs, bool)
+        contacts[list(contacts_set)] = True
+        self.n_collisions += len(contacts_set)
+        broken_now = due_breakdowns(cfg, t, w.auv_working, self.np_random)
+        for i in np.flatnonzero(broken_now):
+            w.break_auv(int(i))
+            self.events.append((t, "breakdown", int(i)))
+        self.n_breakdowns += int(broken_now.sum())
+        new_cells = self.explored.mark(w.auv_pos[w.auv_working])
+        new_found = self.knowledge.update(w.auv_pos, w.auv_working, w.target_pos, w.target_vel, t)
+        self.events += [(t, "found", int(j)) for j in np.flatnonzero(new_found)]
+        self.hold, caught_now = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, self.hold)
+        for j in np.flatnonzero(caught_now):
+            w.stop_target(int(j))
+            self.caught_at[j] = t
+            self.events.append((t, "caught", int(j)))
+        self.trails.append(np.vstack([w.auv_pos, w.target_pos]))
+
+        success = not w.target_free.any()
+        failed = (cfg.collision == "fail" and contacts.any()) or not w.auv_working.any()
+        end_all = success or failed
+        timeout = self.steps >= cfg.max_cycles and not end_all
+
+        rewards, terms, truncs, infos = {}, {}, {}, {}
+        if self.pursuers_learn or self.pursuer_policy is not None:
+            self._pursuer_obs_all = self._pursuer_observations()
+        obs = self._observations(self.agents)
+        if self.pursuers_learn:
+            near = self._nearest_known_target_distance()
+            approach = np.nan_to_num(self._near_target - near, nan=0.0, posinf=0.0, neginf=0.0)
+            self._near_target = near
+            parts = pursuer_reward_terms(cfg, int(caught_now.sum()), int(new_found.sum()),
+                                         new_cells / self.explored.n_free, contacts, approach)
+            cols = {k: np.broadcast_to(v, cfg.n_auvs).tolist() for k, v in parts.items()}
+            total = np.sum(list(cols.values()), axis=0).tolist()
+            for i, name in enumerate(self.auv_names):
+                if name in obs:
+                    rewards[name] = total[i]
+                    terms[name] = end_all or bool(broken_now[i])
+                    truncs[name] = timeout
+                    infos[name] = {"reward_terms": {k: c[i] for k, c in cols.items()}}
+        if self.targets_learn:
+            parts = target_reward_terms(cfg, w.target_free.astype(float), caught_now.astype(float))
+            cols = {k: v.tolist() for k, v in parts.items()}
+            total = np.sum(list(cols.values()), axis=0).tolist()
+            for j, name in enumerate(self.target_names):
+                if name in obs:
+                    rewards[name] = total[j]
+                    terms[name] = end_all or bool(caught_now[j])
+                    truncs[name] = timeout
+                    infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
+        if end_all or timeout:
+            stats = self.episode_stats(success)
+            for name in infos:
+                infos[name]["episode"] = stats
+        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        if self.render_mode == "human":
+            self.render()
+        return obs, rewards, terms, truncs, infos
+
+    def episode_stats(self, success: bool | None = None) -> dict[str, Any]:
+        """The episode's metrics so far (SPEC 5)."""
+        w = self.world
+        if success is None:
+            success = not w.target_free.any()
+        return {
+            "success": bool(success),
+            "hunting_time_s": float(np.nanmax(self.caught_at)) if success else float(w.time),
+            "steps": int(self.steps),
+            "total_path_length_m": float(w.path_length.sum()),
+            "collisions": int(self.n_collisions),
+            "captures": int((~w.target_free).sum()),
+            "breakdowns": int(self.n_breakdowns),
+            "coverage": float(self.explored.coverage),
+        }
+
+    # actions ----------------------------------------------------------------
+    def _check_keys(self, actions: dict, expected: list[str] | None = None) -> None:
+        expected = self.agents if expected is None else expected
+        if not isinstance(actions, dict):
+            raise ValueError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
+        unknown = [a for a in actions if a not in expected]
+        if unknown:
+            raise ValueError(f"actions for unknown or inactive agent(s) {unknown}; active agents: {expected}")
+        missing = [a for a in expected if a not in actions]
+        if missing:
+            raise ValueError(f"missing actions for active agent(s) {missing}")
+
+    def _commands(self, actions: dict, names: list[str], speed: float) -> np.ndarray:
+        """Desired velocities (m/s) of a team from its agents' actions (absent agents: 0)."""
+        present = [k for k, n in enumerate(names) if n in actions]
+        out = np.zeros((len(names), 2))
+        if not present:
+            return out
+        values = [actions[names[k]] for k in present]
+        if self.config.action_type == "discrete":
+            for k, a in zip(present, values):
+                if isinstance(a, np.ndarray) and a.size == 1:
+                    a = a.reshape(()).item()
+                if isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, np.integer)) or not 0 <= a < 9:
+                    raise ValueError(f"action for {names[k]} must be an integer in [0, 8], got {a!r}")
+                out[k] = DISCRETE_HEADINGS[int(a)]
+            return out * speed
+        try:
+            v = np.array(values, dtype=np.float64)
+        except (ValueError, TypeError):
+            v = None
+        if v is None or v.shape != (len(present), 2) or np.isnan(v).any():
+            for k, a in zip(present, values):  # find the culprit for a clear message
+                try:
+                    one = np.asarray(a, dtype=np.float64)
+                except (ValueError, TypeError):
+                    raise ValueError(f"action for {names[k]} must be 2 numbers, got {a!r}") from None
+                if one.shape != (2,):
+                    raise ValueError(f"action for {names[k]} must have shape (2,), got shape {one.shape}")
+                if np.isnan(one).any():
+                    raise ValueError(f"action for {names[k]} contains NaN: {one}")
+        np.clip(v, -1.0, 1.0, out=v)
+        norm = np.sqrt((v * v).sum(axis=1, keepdims=True))
+        out[present] = v / np.maximum(norm, 1.0)
+        return out * speed
+
+    def _scripted_pursuers(self) -> np.ndarray:
+        """Pursuer commands from `pursuer_policy` (working AUVs), or zeros."""
+        cfg = self.config
+        if self.pursuer_policy is None:
+            return np.zeros((cfg.n_auvs, 2))
+        working = [n for i, n in enumerate(self.auv_names) if self.world.auv_working[i]]
+        acts = self.pursuer_policy.act({n: self._pursuer_obs_all[self.auv_names.index(n)] for n in working})
+        try:
+            self._check_keys(acts, working)
+        except ValueError as e:
+            raise ValueError(f"pursuer_policy returned bad actions: {e}") from None
+        return self._commands(acts, self.auv_names, cfg.auv_speed)
+
+    # observations -------------------------------------------------------------
+    def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
+        out: dict[str, np.ndarray] = {}
+        if self.pursuers_learn:
+            rows = self._pursuer_obs_all
+            out.update({n: rows[i] for i, n in enumerate(self.auv_names) if n in agents})
+        if self.targets_learn:
+            rows = self._target_observations()
+            out.update({n: rows[j] for j, n in enumerate(self.target_names) if n in agents})
+        return out
+
+    def _pursuer_observations(self) -> np.ndarray:
+        cfg, w, lay, kn = self.config, self.world, self._layouts["pursuers"], self.knowledge
+        p, v = w.auv_pos, w.auv_vel
+        size, vs, tl = cfg.area_size, lay.vel_scale, cfg.time_limit
+        out = np.empty((cfg.n_auvs, lay.size), np.float32)
+        part = lay.parts
+        out[:, part["position"][0]] = p * (2.0 / size) - 1.0
+        out[:, part["velocity"][0]] = v * (1.0 / vs)
+        out[:, part["sonar"][0]] = sonar(p, self._rays, cfg.sensing_range, w.obstacle_circles(), self.polys, size)
+        found = kn.found.astype(float)
+        tab = np.empty((cfg.n_auvs, cfg.n_targets, 7))
+        tab[:, :, 0] = found
+        tab[:, :, 1] = found * ~w.target_free
+        tab[:, :, 2:4] = (kn.pos[None] - p[:, None]) * (found[None, :, None] / size)
+        tab[:, :, 4:6] = kn.vel[None] * (found[:, None] / vs)
+        tab[:, :, 6] = (w.time - kn.seen_at) * found / tl
+        out[:, part["targets"][0]] = tab.reshape(cfg.n_auvs, -1)
+        o = self._others
+        mates = np.empty((cfg.n_auvs, cfg.n_auvs - 1, 5))
+        mates[:, :, 0] = w.auv_working[o]
+        mates[:, :, 1:3] = (p[o] - p[:, None]) * (1.0 / size)
+        mates[:, :, 3:5] = v[o] * (1.0 / vs)
+        out[:, part["teammates"][0]] = mates.reshape(cfg.n_auvs, -1)
+        out[:, part["explored"][0]] = self.explored.coarse.ravel()
+        out[:, part["time"][0]] = w.time / tl
+        np.clip(out, lay.low, lay.high, out=out)
+        return out
+
+    def _target_observations(self) -> np.ndarray:
+        cfg, w, lay = self.config, self.world, self._layouts["targets"]
+        p, v = w.target_pos, w.target_vel
+        size, vs = cfg.area_size, lay.vel_scale
+        out = np.empty((cfg.n_targets, lay.size), np.float32)
+        part = lay.parts
+        out[:, part["position"][0]] = p * (2.0 / size) - 1.0
+        out[:, part["velocity"][0]] = v * (1.0 / vs)
+        out[:, part["sonar"][0]] = sonar(p, self._rays, cfg.sensing_range, w.obstacle_circles(), self.polys, size)
+        rel = w.auv_pos[None] - p[:, None]  # (T, A, 2)
+        sensed = (((rel * rel).sum(axis=2) <= cfg.target_sensing_range ** 2) & w.auv_working[None]).astype(float)
+        tab = np.empty((cfg.n_targets, cfg.n_auvs, 5))
+        tab[:, :, 0] = sensed
+        tab[:, :, 1:3] = rel * (sensed[..., None] / size)
+        tab[:, :, 3:5] = w.auv_vel[None] * (sensed[..., None] / vs)
+        out[:, part["pursuers"][0]] = tab.reshape(cfg.n_targets, -1)
+        out[:, part["time"][0]] = w.time / cfg.time_limit
+        np.clip(out, lay.low, lay.high, out=out)
+        return out
+
+    def _nearest_known_target_distance(self) -> np.ndarray:
+        """(A,) distance from each AUV to its nearest found, free target (inf if none)."""
+        if self.config.reward_approach == 0:
+            return np.zeros(self.config.n_auvs)
+        known = self.knowledge.found & self.world.target_free
+        if not known.any():
+            return np.full(self.config.n_auvs, np.inf)
+        d = np.linalg.norm(self.world.auv_pos[:, None] - self.knowledge.pos[known][None], axis=2)
+        return d.min(axis=1)
+
+    # state ------------------------------------------------------------------
+    def _make_state_space(self) -> spaces.Box:
+        c = self.config
+        self._obstacle_slots = c.obstacle_count_range[1] if c.obstacles is None else len(c.obstacles)
+        n = (c.n_auvs * 5 + c.n_targets * 7 + len(c.dynamic_obstacles) * 5 + self._obstacle_slots * 3
+             + c.map_cells ** 2 + 1)
+        return spaces.Box(-1.0, 1.0, (n,), dtype=np.float32)
+
+    def state(self) -> np.ndarray:
+        """Global state in [-1, 1]: per AUV (x, y, vx, vy, working), per target
+        (x, y, vx, vy, found, caught, hold fraction), per moving obstacle
+        (x, y, r, vx, vy), per static obstacle slot (x, y, bounding radius; zeros
+        if unused), the coarse explored map, time. Positions map [0, size] to
+        [-1, 1]; velocities divide by the observation's `vel_scale`."""
+        if self.world is None:
+            raise RuntimeError("call reset() before state()")
+        c, w = self.config, self.world
+        size, vs = c.area_size, self._layouts["pursuers"].vel_scale
+        pos = lambda q: q * (2.0 / size) - 1.0  # noqa: E731
+        bounds = self.layout.obstacle_bounds()
+        slots = np.zeros(self._obstacle_slots * 3)
+        b = np.hstack([pos(bounds[:, :2]), bounds[:, 2:] / size]).ravel()
+        slots[: len(b)] = b
+        d = w.dyn_state
+        parts = [
+            np.hstack([pos(w.auv_pos), w.auv_vel / vs, w.auv_working[:, None]]).ravel(),
+            np.hstack([pos(w.target_pos), w.target_vel / vs, self.knowledge.found[:, None],
+                       ~w.target_free[:, None], (self.hold / c.capture_hold_steps)[:, None]]).ravel(),
+            np.hstack([pos(d[:, :2]), d[:, 2:3] / size, d[:, 3:] / vs]).ravel(),
+            slots,
+            self.explored.coarse.ravel(),
+            [min(w.time / c.time_limit, 1.0)],
+        ]
+        return np.clip(np.concatenate(parts), -1.0, 1.0).astype(np.float32)
+
+    # rendering ----------------------------------------------------------------
+    def snapshot(self) -> dict[str, Any]:
+        """Plain arrays describing the world now (for renderers and figures)."""
+        w = self.world
+        return {
+            "size": self.config.area_size,
+            "sensing_range": self.config.sensing_range,
+            "capture_radius": self.config.capture_radius,
+            "auv_radius": self.config.auv_radius,
+            "target_radius": self.config.target_radius,
+            "circles": self.layout.circles,
+            "polygons": self.layout.polygons,
+            "dynamic": w.dyn_state[:, :3].copy(),
+            "auv_pos": w.auv_pos.copy(),
+            "auv_working": w.auv_working.copy(),
+            "target_pos": w.target_pos.copy(),
+            "target_found": self.knowledge.found.copy(),
+            "target_caught": ~w.target_free,
+            "explored": self.explored.explored & self.explored.free,
+            "trails": np.stack(self.trails),  # (steps + 1, A + T, 2)
+            "time": w.time,
+        }
+
+    def render(self):
+        if self.render_mode is None:
+            import gymnasium
+
+            gymnasium.logger.warn("render() called without a render_mode; pass render_mode='rgb_array' or 'human'")
+            return None
+        if self.world is None:
+            raise RuntimeError("call reset() before render()")
+        if self._renderer is None:
+            from .render import Renderer
+
+            self._renderer = Renderer(self.render_mode, self.metadata["render_fps"])
+        return self._renderer.draw(self.snapshot())
+
+    def close(self) -> None:
+        if self._renderer is not None:
+            self._renderer.close()
+            self._renderer = None

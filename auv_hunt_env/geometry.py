@@ -1,0 +1,204 @@
+"""Vectorised obstacle geometry: ray casts and nearest-surface queries.
+
+Obstacles are held as plain arrays: circles `(C, 3)` of `x, y, r` and convex
+polygons as edges `(E, 4)` of `x0, y0, x1, y1` (counter-clockwise) with the
+index of the polygon each edge belongs to. The area's walls are the square
+`[0, size]^2` and are handled analytically.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+__all__ = ["PolygonSet", "ray_cast", "nearest_surface", "near_circles"]
+
+
+@dataclass(frozen=True)
+class PolygonSet:
+    """Convex polygons as edge arrays (sorted by polygon)."""
+
+    edges: np.ndarray  # (E, 4)
+    starts: np.ndarray  # (P,) first edge index of each polygon
+    normals: np.ndarray  # (E, 2) outward unit normals
+    offsets: np.ndarray  # (E,) n . x0
+    owner: np.ndarray  # (E,) polygon index of each edge
+    centres: np.ndarray  # (P, 2) vertex centroid of each polygon
+    radii: np.ndarray  # (P,) bounding radius around the centroid
+
+    @staticmethod
+    def build(polygons: list[np.ndarray]) -> PolygonSet:
+        edges, starts = [], []
+        for verts in polygons:
+            starts.append(sum(len(e) for e in edges))
+            edges.append(np.concatenate([verts, np.roll(verts, -1, axis=0)], axis=1))
+        e = np.concatenate(edges) if edges else np.zeros((0, 4))
+        d = e[:, 2:] - e[:, :2]
+        normals = np.stack([d[:, 1], -d[:, 0]], axis=1)
+        normals /= np.maximum(np.linalg.norm(normals, axis=1, keepdims=True), 1e-12)
+        offsets = np.einsum("ij,ij->i", normals, e[:, :2])
+        starts = np.asarray(starts, dtype=np.intp)
+        owner = np.repeat(np.arange(len(starts)), np.diff(np.append(starts, len(e))))
+        centres = np.array([v.mean(axis=0) for v in polygons]).reshape(-1, 2)
+        radii = np.array([np.linalg.norm(v - v.mean(axis=0), axis=1).max() for v in polygons])
+        return PolygonSet(e, starts, normals, offsets, owner, centres, radii)
+
+    def __len__(self) -> int:
+        return len(self.starts)
+
+    def near(self, points: np.ndarray, reach: float) -> PolygonSet:
+        """The polygons whose bounding circle comes within `reach` of any point."""
+        if not len(self.starts):
+            return self
+        d = np.sqrt(((points[:, None, :] - self.centres[None]) ** 2).sum(axis=2)) - self.radii
+        keep = (d <= reach).any(axis=0)
+        if keep.all():
+            return self
+        if not keep.any():
+            return _EMPTY
+        edge_keep = keep[self.owner]
+        counts = np.bincount(self.owner, minlength=len(keep))[keep]
+        starts = np.concatenate([[0], np.cumsum(counts)[:-1]]).astype(np.intp)
+        owner = np.repeat(np.arange(len(counts)), counts)
+        return PolygonSet(self.edges[edge_keep], starts, self.normals[edge_keep], self.offsets[edge_keep],
+                          owner, self.centres[keep], self.radii[keep])
+
+
+def near_circles(circles: np.ndarray, points: np.ndarray, reach: float) -> np.ndarray:
+    """The circles (C, 3) that come within `reach` of any point."""
+    if not len(circles):
+        return circles
+    d = np.sqrt(((points[:, None, :] - circles[None, :, :2]) ** 2).sum(axis=2)) - circles[:, 2]
+    return circles[(d <= reach).any(axis=0)]
+
+
+_EMPTY = PolygonSet.build([])
+
+
+def ray_cast(
+    origins: np.ndarray,
+    directions: np.ndarray,
+    max_range: float,
+    circles: np.ndarray,
+    polygons: PolygonSet,
+    size: float,
+) -> np.ndarray:
+    """Distance along each ray to the first obstacle or wall, capped at `max_range`.
+
+    origins (P, 2), directions (R, 2) unit vectors -> (P, R). A ray starting
+    inside an obstacle reports 0.
+    """
+    ox = origins[:, 0:1]
+    oy = origins[:, 1:2]
+    dx = directions[:, 0]
+    dy = directions[:, 1]
+    # walls: the first wall each ray leaves the square through
+    with np.errstate(divide="ignore", invalid="ignore"):
+        tx = np.where(dx > 0, (size - ox) / dx, np.where(dx < 0, -ox / dx, np.inf))
+        ty = np.where(dy > 0, (size - oy) / dy, np.where(dy < 0, -oy / dy, np.inf))
+    best = np.minimum(np.minimum(tx, ty), max_range)
+    np.maximum(best, 0.0, out=best)
+    if len(circles):
+        cx = circles[:, 0] - ox  # (P, C)
+        cy = circles[:, 1] - oy
+        c2 = cx * cx + cy * cy - circles[:, 2] ** 2  # (P, C)
+        b = cx[:, None, :] * dx[None, :, None] + cy[:, None, :] * dy[None, :, None]  # (P, R, C)
+        disc = b * b - c2[:, None, :]
+        with np.errstate(invalid="ignore"):
+            t = b - np.sqrt(disc)
+        hit = (disc >= 0) & (t >= 0)
+        t = np.where(hit, t, np.inf)
+        t = np.where(c2[:, None, :] <= 0, 0.0, t)  # origin inside the circle
+        np.minimum(best, t.min(axis=2), out=best)
+    if len(polygons):
+        e = polygons.edges
+        ex = e[:, 2] - e[:, 0]
+        ey = e[:, 3] - e[:, 1]
+        wx = e[:, 0] - ox  # (P, E)
+        wy = e[:, 1] - oy
+        denom = dx[:, None] * ey[None, :] - dy[:, None] * ex[None, :]  # (R, E)
+        with np.errstate(divide="ignore", invalid="ignore"):
+            inv = 1.0 / denom
+            t = (wx[:, None, :] * ey - wy[:, None, :] * ex) * inv  # (P, R, E)
+            u = (wx[:, None, :] * dy[:, None] - wy[:, None, :] * dx[:, None]) * inv
+        hit = (t >= 0) & (u >= 0) & (u <= 1)
+        t = np.where(hit, t, np.inf)
+        np.minimum(best, t.min(axis=2), out=best)
+    return best
+
+
+def nearest_surface(
+    points: np.ndarray,
+    circles: np.ndarray,
+    polygons: PolygonSet,
+    size: float | None = None,
+    reach: float | None = None,
+) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance from each point to the nearest obstacle surface (and wall).
+
+    Returns `(distance (P,), away (P, 2))`: distance is negative inside an
+    obstacle; `away` is the unit vector pointing from the surface to the point
+    (the direction to move to get away from it). `size=None` ignores walls.
+    With `reach`, obstacles farther than `reach` from every point are skipped
+    (distances beyond `reach` are then only upper bounds).
+    """
+    if reach is not None:
+        circles = near_circles(circles, points, reach)
+        polygons = polygons.near(points, reach)
+    n = len(points)
+    best = np.full(n, np.inf)
+    away = np.zeros((n, 2))
+    if size is not None:
+        x, y = points[:, 0], points[:, 1]
+        walls = np.stack([x, size - x, y, size - y], axis=1)
+        k = walls.argmin(axis=1)
+        best = walls[np.arange(n), k]
+        normals = np.array([[1.0, 0.0], [-1.0, 0.0], [0.0, 1.0], [0.0, -1.0]])
+        away = normals[k].copy()
+    if len(circles):
+        rel = points[:, None, :] - circles[None, :, :2]  # (P, C, 2)
+        dist_c = np.sqrt((rel * rel).sum(axis=2))
+        sd = dist_c - circles[None, :, 2]
+        k = sd.argmin(axis=1)
+        d = sd[np.arange(n), k]
+        closer = d < best
+        if closer.any():
+            r = rel[np.arange(n), k]
+            norm = np.maximum(dist_c[np.arange(n), k], 1e-12)[:, None]
+            best = np.where(closer, d, best)
+            away = np.where(closer[:, None], r / norm, away)
+    if len(polygons):
+        d, a = _polygon_distance(points, polygons)
+        closer = d < best
+        best = np.where(closer, d, best)
+        away = np.where(closer[:, None], a, away)
+    return best, away
+
+
+def _polygon_distance(points: np.ndarray, polys: PolygonSet) -> tuple[np.ndarray, np.ndarray]:
+    """Signed distance and away-direction to the nearest convex polygon."""
+    e = polys.edges
+    a = e[:, :2]
+    ab = e[:, 2:] - a
+    ap = points[:, None, :] - a[None]  # (P, E, 2)
+    ab2 = np.maximum((ab * ab).sum(axis=1), 1e-12)
+    s = np.clip((ap * ab[None]).sum(axis=2) / ab2, 0.0, 1.0)
+    closest = a[None] + s[..., None] * ab[None]
+    diff = points[:, None, :] - closest
+    dist = np.sqrt((diff * diff).sum(axis=2))  # (P, E) unsigned edge distance
+    side = points @ polys.normals.T - polys.offsets  # (P, E) > 0 outside that edge
+    edge_min = np.minimum.reduceat(dist, polys.starts, axis=1)  # (P, Poly)
+    inside = np.maximum.reduceat(side, polys.starts, axis=1) <= 0
+    signed = np.where(inside, -edge_min, edge_min)
+    n = len(points)
+    k = signed.argmin(axis=1)
+    d = signed[np.arange(n), k]
+    # direction: from the closest edge point of the chosen polygon
+    masked = np.where(polys.owner[None, :] == k[:, None], dist, np.inf)
+    j = masked.argmin(axis=1)
+    vec = diff[np.arange(n), j]
+    norm = np.linalg.norm(vec, axis=1, keepdims=True)
+    away = np.where(norm > 1e-9, vec / np.maximum(norm, 1e-12), polys.normals[j])
+    away = np.where((d < 0)[:, None], polys.normals[j], away)  # inside: out through the nearest edge
+    return d, away

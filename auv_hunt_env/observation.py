@@ -1,0 +1,113 @@
+"""Flat, normalised observations and their decoding into named parts.
+
+Every agent of a team has the same layout (parameter sharing needs it).
+Normalisation: positions `p / (size/2) - 1`, relative positions `d / size`,
+velocities `v / vel_scale` (clipped to [-1, 1]), sonar `distance / range`,
+ages and time `t / time_limit`. `ObservationLayout.physical` undoes it.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+from gymnasium import spaces
+
+from .config import HuntConfig
+
+__all__ = ["ObservationLayout", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS"]
+
+TARGET_COLUMNS = ("found", "caught", "dx", "dy", "vx", "vy", "age")  # pursuers' view of each target
+TEAMMATE_COLUMNS = ("working", "dx", "dy", "vx", "vy")  # pursuers' view of each other AUV
+PURSUER_COLUMNS = ("sensed", "dx", "dy", "vx", "vy")  # targets' view of each AUV
+
+_BOUNDS = {  # column -> (low, high)
+    "found": (0, 1), "caught": (0, 1), "working": (0, 1), "sensed": (0, 1), "age": (0, 1),
+    "dx": (-1, 1), "dy": (-1, 1), "vx": (-1, 1), "vy": (-1, 1),
+}
+
+
+class ObservationLayout:
+    """Named slices of one team's flat observation vector.
+
+    `parts` maps name -> (slice, shape); `decode(obs)` returns name -> array
+    of that shape (a batch of observations keeps its leading axes).
+    """
+
+    def __init__(self, team: str, cfg: HuntConfig):
+        if team not in ("pursuers", "targets"):
+            raise ValueError(f"team must be 'pursuers' or 'targets', got {team!r}")
+        self.team = team
+        self.size_m = cfg.area_size
+        self.vel_scale = 2.0 * cfg.max_body_speed
+        self.time_limit = cfg.time_limit
+        self.sonar_range = cfg.sensing_range  # targets sense obstacles like an AUV
+        self.map_cells = cfg.map_cells
+        parts: list[tuple[str, tuple[int, ...], tuple]] = [
+            ("position", (2,), (-1, 1)),
+            ("velocity", (2,), (-1, 1)),
+            ("sonar", (cfg.n_rays,), (0, 1)),
+        ]
+        if team == "pursuers":
+            parts += [
+                ("targets", (cfg.n_targets, len(TARGET_COLUMNS)), TARGET_COLUMNS),
+                ("teammates", (cfg.n_auvs - 1, len(TEAMMATE_COLUMNS)), TEAMMATE_COLUMNS),
+                ("explored", (cfg.map_cells, cfg.map_cells), (0, 1)),
+            ]
+        else:
+            parts += [("pursuers", (cfg.n_auvs, len(PURSUER_COLUMNS)), PURSUER_COLUMNS)]
+        parts.append(("time", (1,), (0, 1)))
+        self.parts: dict[str, tuple[slice, tuple[int, ...]]] = {}
+        lows, highs, start = [], [], 0
+        for name, shape, bounds in parts:
+            n = int(np.prod(shape))
+            self.parts[name] = (slice(start, start + n), shape)
+            start += n
+            if isinstance(bounds[0], str):  # per-column bounds of a table
+                lo = np.tile([_BOUNDS[c][0] for c in bounds], shape[0])
+                hi = np.tile([_BOUNDS[c][1] for c in bounds], shape[0])
+            else:
+                lo, hi = np.full(n, bounds[0]), np.full(n, bounds[1])
+            lows.append(lo)
+            highs.append(hi)
+        self.size = start
+        self.low = np.concatenate(lows).astype(np.float32)
+        self.high = np.concatenate(highs).astype(np.float32)
+
+    def space(self) -> spaces.Box:
+        return spaces.Box(self.low, self.high, dtype=np.float32)
+
+    def decode(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """Named views of `obs` (..., size), each reshaped to (..., *shape)."""
+        obs = np.asarray(obs)
+        lead = obs.shape[:-1]
+        return {name: obs[..., s].reshape(lead + shape) for name, (s, shape) in self.parts.items()}
+
+    def physical(self, obs: np.ndarray) -> dict[str, np.ndarray]:
+        """Decode and undo the normalisation: metres, m/s, seconds.
+
+        Tables (`targets`, `teammates`, `pursuers`) become dicts of columns;
+        `dx, dy` stay relative to the observing agent.
+        """
+        d = self.decode(np.asarray(obs, dtype=np.float64))
+        half = self.size_m / 2
+        out: dict[str, object] = {
+            "position": (d["position"] + 1.0) * half,
+            "velocity": d["velocity"] * self.vel_scale,
+            "sonar": d["sonar"] * self.sonar_range,
+            "time": d["time"][..., 0] * self.time_limit,
+        }
+        tables = {"targets": TARGET_COLUMNS, "teammates": TEAMMATE_COLUMNS, "pursuers": PURSUER_COLUMNS}
+        for name, cols in tables.items():
+            if name not in d:
+                continue
+            t = d[name]
+            col = {c: t[..., k] for k, c in enumerate(cols)}
+            for c in ("dx", "dy"):
+                col[c] = col[c] * self.size_m
+            for c in ("vx", "vy"):
+                col[c] = col[c] * self.vel_scale
+            if "age" in col:
+                col["age"] = col["age"] * self.time_limit
+            out[name] = col
+        if "explored" in d:
+            out["explored"] = d["explored"]
+        return out

@@ -1,0 +1,71 @@
+"""The task's rules as pure functions: capture, breakdowns, rewards."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import HuntConfig
+
+__all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_reward_terms", "target_reward_terms"]
+
+
+def encircled(target: np.ndarray, hunters: np.ndarray) -> bool:
+    """True when the largest angular gap between the hunters' bearings around
+    `target` is below 180 degrees (the target lies inside their hull)."""
+    rel = hunters - target
+    ang = np.sort(np.arctan2(rel[:, 1], rel[:, 0]))
+    gaps = np.diff(ang, append=ang[0] + 2 * math.pi)
+    return bool(gaps.max() < math.pi - 1e-9)
+
+
+def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold) -> tuple[np.ndarray, np.ndarray]:
+    """One step of the capture rule.
+
+    A free target is *surrounded* when at least `capture_count` working AUVs lie
+    within `capture_radius` and encircle it. `hold` counts consecutive
+    surrounded steps; a target is caught when it reaches `capture_hold_steps`.
+    Returns (new hold counts, newly caught mask).
+    """
+    d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
+    near = ((d * d).sum(axis=2) <= cfg.capture_radius ** 2) & working[None, :]
+    counts = near.sum(axis=1)
+    surrounded = np.zeros(len(target_pos), bool)
+    for j in np.flatnonzero(free & (counts >= cfg.capture_count)):
+        surrounded[j] = encircled(target_pos[j], auv_pos[near[j]])
+    hold = np.where(surrounded, hold + 1, 0)
+    return hold, surrounded & (hold >= cfg.capture_hold_steps)
+
+
+def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.random.Generator) -> np.ndarray:
+    """AUVs that break down in the control step ending at `time` (scheduled
+    entries with time in (time - dt, time], plus random ones at `breakdown_rate`)."""
+    out = np.zeros(len(working), bool)
+    for i, t in cfg.breakdowns:
+        if time - cfg.dt < t <= time + 1e-9:
+            out[i] = True
+    if cfg.breakdown_rate > 0:
+        out |= rng.random(len(working)) < 1.0 - math.exp(-cfg.breakdown_rate * cfg.dt)
+    return out & working
+
+
+def pursuer_reward_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float,
+                         contacts: np.ndarray, approach: np.ndarray) -> dict[str, np.ndarray | float]:
+    """Named reward terms for the pursuers; team terms are scalars, own terms (A,)."""
+    return {
+        "capture": cfg.reward_capture * n_caught,
+        "detection": cfg.reward_detection * n_found,
+        "explore": cfg.reward_explore * new_explored,
+        "time": cfg.reward_time,
+        "collision": cfg.reward_collision * contacts,
+        "approach": cfg.reward_approach * approach,
+    }
+
+
+def target_reward_terms(cfg: HuntConfig, alive: np.ndarray, caught_now: np.ndarray) -> dict[str, np.ndarray]:
+    """Named reward terms for the targets, each (T,)."""
+    return {
+        "survival": cfg.reward_survival * alive,
+        "caught": cfg.reward_caught * caught_now,
+    }

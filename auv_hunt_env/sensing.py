@@ -1,0 +1,119 @@
+"""Sonar rays, target detection, the explored-area grid and shared team knowledge."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import HuntConfig
+from .geometry import PolygonSet, nearest_surface, ray_cast
+
+__all__ = ["ray_directions", "ExploredMap", "TeamKnowledge"]
+
+
+def ray_directions(n_rays: int) -> np.ndarray:
+    """(n_rays, 2) unit vectors, ray k at angle 2*pi*k/n_rays from +x (world frame:
+    the vehicles are omnidirectional and have no body heading)."""
+    a = np.arange(n_rays) * (2 * math.pi / n_rays)
+    return np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+def sonar(origins: np.ndarray, dirs: np.ndarray, cfg_range: float, circles: np.ndarray,
+          polys: PolygonSet, size: float) -> np.ndarray:
+    """Ray distances normalised to [0, 1] by the sonar range."""
+    return ray_cast(origins, dirs, cfg_range, circles, polys, size) * (1.0 / cfg_range)
+
+
+class ExploredMap:
+    """Fine explored-area grid: a cell is explored once a working AUV has been
+    within the sonar range of its centre. Cells whose centre lies inside a
+    static obstacle are not part of the area `A`."""
+
+    def __init__(self, cfg: HuntConfig, circles: np.ndarray, polys: PolygonSet):
+        self.cell = cfg.explore_cell
+        self.n = math.ceil(cfg.area_size / self.cell)
+        centres_1d = (np.arange(self.n) + 0.5) * self.cell
+        xx, yy = np.meshgrid(centres_1d, centres_1d)  # [iy, ix]
+        pts = np.stack([xx.ravel(), yy.ravel()], axis=1)
+        dist, _ = nearest_surface(pts, circles, polys, None)
+        inside = (pts < cfg.area_size).all(axis=1)  # the last row/column may overhang the area
+        self.free = ((dist > 0) & inside).reshape(self.n, self.n)
+        self.n_free = max(int(self.free.sum()), 1)
+        self.explored = np.zeros((self.n, self.n), bool)
+        self._flat = self.explored.ravel()  # view: marks land in `explored`
+        self._free_flat = self.free.ravel()
+        self.n_explored = 0
+        self.range2 = cfg.sensing_range ** 2
+        k = math.ceil(cfg.sensing_range / self.cell) + 1
+        o = np.arange(-k, k + 1)
+        ox, oy = np.meshgrid(o, o)
+        self._ox, self._oy = ox.ravel(), oy.ravel()  # (W,) cell offsets of the search window
+        m = cfg.map_cells
+        edges = np.linspace(0, self.n, m + 1).astype(int)
+        coarse_of = np.searchsorted(edges, np.arange(self.n), side="right") - 1  # fine -> coarse index
+        self._coarse_of_cell = (coarse_of[:, None] * m + coarse_of[None, :]).ravel()
+        self._coarse_free = np.bincount(self._coarse_of_cell[self._free_flat], minlength=m * m)
+        self._coarse_explored = np.zeros(m * m, np.int64)
+        self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
+
+    def mark(self, positions: np.ndarray) -> int:
+        """Mark cells within range of `positions` (P, 2); returns how many free
+        cells became explored."""
+        if not len(positions):
+            return 0
+        n, cell = self.n, self.cell
+        base = np.floor(positions * (1.0 / cell)).astype(np.intp)
+        ix = base[:, :1] + self._ox  # (P, W)
+        iy = base[:, 1:] + self._oy
+        dx = (ix + 0.5) * cell - positions[:, :1]
+        dy = (iy + 0.5) * cell - positions[:, 1:]
+        ok = (dx * dx + dy * dy <= self.range2) & (ix >= 0) & (ix < n) & (iy >= 0) & (iy < n)
+        idx = (iy * n + ix)[ok]
+        idx = idx[~self._flat[idx]]
+        if not len(idx):
+            return 0
+        idx = np.unique(idx)
+        self._flat[idx] = True
+        idx = idx[self._free_flat[idx]]
+        if len(idx):
+            self.n_explored += len(idx)
+            self._coarse_explored += np.bincount(self._coarse_of_cell[idx], minlength=len(self._coarse_explored))
+            frac = np.where(self._coarse_free > 0, self._coarse_explored / np.maximum(self._coarse_free, 1), 1.0)
+            self._coarse = frac.astype(np.float32).reshape(self._coarse.shape)
+        return len(idx)
+
+    @property
+    def coverage(self) -> float:
+        """Explored fraction of the free area, A_alpha / A."""
+        return self.n_explored / self.n_free
+
+    @property
+    def coarse(self) -> np.ndarray:
+        """(map_cells, map_cells) explored fraction per coarse cell, rows = y."""
+        return self._coarse
+
+
+class TeamKnowledge:
+    """What the pursuer team knows about the targets (global, instant sharing)."""
+
+    def __init__(self, n_targets: int, sensing_range: float):
+        self.range2 = sensing_range * sensing_range
+        self.found = np.zeros(n_targets, bool)
+        self.sensed = np.zeros(n_targets, bool)
+        self.pos = np.zeros((n_targets, 2))
+        self.vel = np.zeros((n_targets, 2))
+        self.seen_at = np.zeros(n_targets)
+
+    def update(self, auv_pos, working, target_pos, target_vel, time) -> np.ndarray:
+        """Sense targets within range of working AUVs; returns newly found mask."""
+        d = auv_pos[:, None, :] - target_pos[None, :, :]
+        close = ((d * d).sum(axis=2) <= self.range2) & working[:, None]  # (A, T)
+        self.sensed = close.any(axis=0)
+        new = self.sensed & ~self.found
+        self.found |= self.sensed
+        s = self.sensed
+        self.pos[s] = target_pos[s]
+        self.vel[s] = target_vel[s]
+        self.seen_at[s] = time
+        return new

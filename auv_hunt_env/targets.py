@@ -1,0 +1,73 @@
+"""Built-in target behaviour (SPEC 3): random walk until an AUV is sensed, then flee."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+
+from .config import HuntConfig
+from .geometry import PolygonSet, nearest_surface
+
+__all__ = ["TargetBehaviour", "widest_gap_bisector"]
+
+WANDER_PERIOD = 2.0  # s between random-walk draws
+TURN_DEG = 30.0
+REPULSION_RANGE = 5.0  # m: walls and obstacles push targets inside this distance
+REPULSION_GAIN = 2.0
+
+
+def widest_gap_bisector(bearings: np.ndarray) -> float:
+    """Angle (rad) bisecting the widest gap between `bearings` (rad)."""
+    ang = np.sort(np.mod(bearings, 2 * math.pi))
+    gaps = np.diff(ang, append=ang[0] + 2 * math.pi)
+    k = int(gaps.argmax())
+    return float(ang[k] + gaps[k] / 2)
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))
+    return np.where(n > 1e-12, v / np.maximum(n, 1e-12), 0.0)
+
+
+class TargetBehaviour:
+    """Velocity demands for every target; uncooperative, seeded by the env's rng."""
+
+    def __init__(self, cfg: HuntConfig):
+        self.cfg = cfg
+        self.range2 = cfg.target_sensing_range ** 2
+        self.draw_every = max(1, round(WANDER_PERIOD / cfg.dt))
+
+    def reset(self, rng: np.random.Generator) -> None:
+        n = self.cfg.n_targets
+        self.heading = rng.uniform(0, 2 * math.pi, n)
+        self.speed = rng.uniform(0, self.cfg.target_wander_speed, n)
+        self.step_count = 0
+
+    def act(self, rng: np.random.Generator, target_pos: np.ndarray, auv_pos: np.ndarray,
+            working: np.ndarray, circles: np.ndarray, polys: PolygonSet) -> np.ndarray:
+        cfg = self.cfg
+        n = cfg.n_targets
+        if self.step_count % self.draw_every == 0:
+            self.speed = rng.uniform(0, cfg.target_wander_speed, n)
+            self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
+        self.step_count += 1
+        dist, away = nearest_surface(target_pos, circles, polys, cfg.area_size, reach=REPULSION_RANGE)
+        push = np.clip(1.0 / np.maximum(dist, 1e-3) - 1.0 / REPULSION_RANGE, 0.0, None)
+        repulsion = REPULSION_GAIN * push[:, None] * away
+        wander_dir = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
+        rel = target_pos[:, None, :] - auv_pos[None, :, :]  # (T, A, 2)
+        d2 = (rel * rel).sum(axis=2)
+        sensed = (d2 <= self.range2) & working[None, :]
+        fleeing = sensed.any(axis=1)
+        flee = _unit((rel / np.maximum(d2, 1e-9)[..., None] * sensed[..., None]).sum(axis=1))
+        for j in np.flatnonzero(sensed.sum(axis=1) >= 2):
+            r = -rel[j, sensed[j]]  # target -> AUV
+            b = widest_gap_bisector(np.arctan2(r[:, 1], r[:, 0]))
+            flee[j] = _unit(0.5 * flee[j] + 0.5 * np.array([math.cos(b), math.sin(b)]))
+        direction = _unit(np.where(fleeing[:, None], flee, wander_dir) + repulsion)
+        # a wandering target turns away from what repels it instead of pushing into it
+        turned = (~fleeing) & (push > 0)
+        self.heading = np.where(turned, np.arctan2(direction[:, 1], direction[:, 0]), self.heading)
+        speed = np.where(fleeing, cfg.target_speed, self.speed)
+        return direction * speed[:, None]

@@ -1,0 +1,211 @@
+"""The pymunk world: disc bodies, static and moving obstacles, walls, currents.
+
+The world exposes plain numpy arrays (positions, velocities, obstacle
+geometry); nothing outside this module touches pymunk objects.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pymunk
+
+from .config import HuntConfig
+from .layout import Layout
+
+__all__ = ["World", "current_velocity"]
+
+AUV, TARGET, OBSTACLE, WALL = 1, 2, 3, 4
+_WALL_THICKNESS = 2.0
+
+
+def current_velocity(cfg: HuntConfig, points: np.ndarray) -> np.ndarray:
+    """Ocean-current velocity (m/s) at each point (P, 2)."""
+    if cfg.current == "none":
+        return np.zeros_like(points)
+    s = cfg.current_speed
+    if cfg.current == "uniform":
+        h = math.radians(cfg.current_heading_deg)
+        return np.broadcast_to(np.array([s * math.cos(h), s * math.sin(h)]), points.shape).copy()
+    half = cfg.area_size / 2
+    rel = (points - half) / half  # in [-1, 1]
+    if cfg.current == "vortex":  # solid rotation, speed s at the area's edge mid-points
+        v = s * np.stack([-rel[:, 1], rel[:, 0]], axis=1)
+        norm = np.linalg.norm(v, axis=1, keepdims=True)
+        return np.where(norm > s, v / np.maximum(norm, 1e-12) * s, v)
+    return np.stack([s * rel[:, 1], np.zeros(len(points))], axis=1)  # shear: +s at the top, -s at the bottom
+
+
+class World:
+    """One episode's physics. `step(auv_cmd, target_cmd)` advances one control step.
+
+    Commands are desired water-relative velocities (m/s); each body's velocity
+    moves toward its command under the acceleration limit, and the current is
+    added on top. Broken AUVs and caught targets become static bodies.
+    """
+
+    def __init__(self, cfg: HuntConfig, layout: Layout):
+        self.cfg = cfg
+        self.layout = layout
+        self.substeps = cfg.physics_substeps
+        self.sub_dt = cfg.dt / self.substeps
+        accel_time = cfg.accel_time if cfg.accel_time is not None else cfg.dt
+        self.auv_dv = cfg.auv_speed / accel_time * self.sub_dt
+        self.target_dv = max(cfg.target_speed, cfg.target_wander_speed) / accel_time * self.sub_dt
+        self.space = pymunk.Space()
+        self.space.iterations = 10
+        self._add_walls()
+        self._add_static_obstacles()
+        self.dyn_bodies = [self._kinematic_disc(x, y, r, vx, vy) for x, y, r, vx, vy in layout.dynamic]
+        self.auv_bodies = [self._disc(p, cfg.auv_radius, AUV) for p in layout.auv_starts]
+        self.target_bodies = [self._disc(p, cfg.target_radius, TARGET) for p in layout.target_starts]
+        self._auv_of_shape = {next(iter(b.shapes)): i for i, b in enumerate(self.auv_bodies)}
+        self.contacts: set[int] = set()
+        self.space.on_collision(AUV, OBSTACLE, begin=self._on_contact)
+        self.space.on_collision(AUV, WALL, begin=self._on_contact)
+        n_a, n_t = cfg.n_auvs, cfg.n_targets
+        self.auv_pos = np.asarray(layout.auv_starts, float).copy()
+        self.target_pos = np.asarray(layout.target_starts, float).copy()
+        self.auv_vel = np.zeros((n_a, 2))
+        self.target_vel = np.zeros((n_t, 2))
+        self.auv_thrust = np.zeros((n_a, 2))  # water-relative velocity
+        self.target_thrust = np.zeros((n_t, 2))
+        self.dyn_state = layout.dynamic.copy()  # x, y, r, vx, vy
+        self.auv_working = np.ones(n_a, bool)
+        self.target_free = np.ones(n_t, bool)  # not caught
+        self.path_length = np.zeros(n_a)
+        self.time = 0.0
+
+    # construction -------------------------------------------------------
+    def _add_walls(self) -> None:
+        s, t = self.cfg.area_size, _WALL_THICKNESS
+        body = self.space.static_body
+        boxes = [(-t, -t, s + t, 0), (-t, s, s + t, s + t), (-t, 0, 0, s), (s, 0, s + t, s)]
+        for x0, y0, x1, y1 in boxes:
+            shape = pymunk.Poly(body, [(x0, y0), (x1, y0), (x1, y1), (x0, y1)])
+            self._finish(shape, WALL)
+
+    def _add_static_obstacles(self) -> None:
+        body = self.space.static_body
+        for x, y, r in self.layout.circles:
+            self._finish(pymunk.Circle(body, float(r), (float(x), float(y))), OBSTACLE)
+        for verts in self.layout.polygons:
+            self._finish(pymunk.Poly(body, [tuple(map(float, v)) for v in verts]), OBSTACLE)
+
+    def _finish(self, shape: pymunk.Shape, kind: int) -> pymunk.Shape:
+        shape.collision_type = kind
+        shape.elasticity = 0.0
+        shape.friction = 0.0
+        self.space.add(shape) if shape.body is self.space.static_body else self.space.add(shape.body, shape)
+        return shape
+
+    def _disc(self, pos, radius: float, kind: int) -> pymunk.Body:
+        body = pymunk.Body(1.0, pymunk.moment_for_circle(1.0, 0, radius))
+        body.position = (float(pos[0]), float(pos[1]))
+        self._finish(pymunk.Circle(body, radius), kind)
+        return body
+
+    def _kinematic_disc(self, x, y, r, vx, vy) -> pymunk.Body:
+        body = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        body.position = (float(x), float(y))
+        body.velocity = (float(vx), float(vy))
+        self._finish(pymunk.Circle(body, float(r)), OBSTACLE)
+        return body
+
+    def _on_contact(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data) -> None:
+        i = self._auv_of_shape[arbiter.shapes[0]]  # shapes come in (AUV, other) order
+        if self.auv_working[i]:
+            self.contacts.add(i)
+
+    # dynamics -----------------------------------------------------------
+    def step(self, auv_cmd: np.ndarray, target_cmd: np.ndarray) -> set[int]:
+        """Advance one control step; returns the AUVs that began touching an
+        obstacle, a broken AUV or a wall during it."""
+        cfg = self.cfg
+        self.contacts = set()
+        auv_cmd = np.where(self.auv_working[:, None], auv_cmd, 0.0)
+        target_cmd = np.where(self.target_free[:, None], target_cmd, 0.0)
+        cur_a = current_velocity(cfg, self.auv_pos) * self.auv_working[:, None]
+        cur_t = current_velocity(cfg, self.target_pos) * self.target_free[:, None]
+        live_a = [(i, b) for i, b in enumerate(self.auv_bodies) if self.auv_working[i]]
+        live_t = [(i, b) for i, b in enumerate(self.target_bodies) if self.target_free[i]]
+        start = self.auv_pos.copy()
+        va = _ramp(self.auv_thrust, auv_cmd, self.auv_dv, self.substeps)  # (S, A, 2)
+        vt = _ramp(self.target_thrust, target_cmd, self.target_dv, self.substeps)
+        self.auv_thrust, self.target_thrust = va[-1], vt[-1]
+        va = (va + cur_a).tolist()
+        vt = (vt + cur_t).tolist()
+        for k in range(self.substeps):
+            vak, vtk = va[k], vt[k]
+            for i, b in live_a:
+                b.velocity = vak[i]
+            for i, b in live_t:
+                b.velocity = vtk[i]
+            self.space.step(self.sub_dt)
+        self._read_state()
+        self._bounce_dynamic()
+        self.path_length += np.linalg.norm(self.auv_pos - start, axis=1)
+        self.time += cfg.dt
+        return self.contacts
+
+    def _read_state(self) -> None:
+        a = np.array([(*b.position, *b.velocity) for b in self.auv_bodies]).reshape(-1, 4)
+        t = np.array([(*b.position, *b.velocity) for b in self.target_bodies]).reshape(-1, 4)
+        self.auv_pos, self.auv_vel = a[:, :2], a[:, 2:]
+        self.target_pos, self.target_vel = t[:, :2], t[:, 2:]
+        if self.dyn_bodies:
+            self.dyn_state[:, :2] = [tuple(b.position) for b in self.dyn_bodies]
+
+    def _bounce_dynamic(self) -> None:
+        s = self.cfg.area_size
+        for k, body in enumerate(self.dyn_bodies):
+            x, y, r, vx, vy = self.dyn_state[k]
+            if (x - r <= 0 and vx < 0) or (x + r >= s and vx > 0):
+                vx = -vx
+            if (y - r <= 0 and vy < 0) or (y + r >= s and vy > 0):
+                vy = -vy
+            self.dyn_state[k, 3:] = vx, vy
+            body.velocity = (float(vx), float(vy))
+
+    # events -------------------------------------------------------------
+    def break_auv(self, i: int) -> None:
+        """AUV `i` stops and stays as a static obstacle."""
+        self._freeze(self.auv_bodies[i], OBSTACLE)
+        self.auv_working[i] = False
+        self.auv_thrust[i] = 0.0
+        self.auv_vel[i] = 0.0
+
+    def stop_target(self, j: int) -> None:
+        """Target `j` is caught: it stops where it is."""
+        self._freeze(self.target_bodies[j], TARGET)
+        self.target_free[j] = False
+        self.target_thrust[j] = 0.0
+        self.target_vel[j] = 0.0
+
+    def _freeze(self, body: pymunk.Body, kind: int) -> None:
+        body.velocity = (0.0, 0.0)
+        body.body_type = pymunk.Body.STATIC
+        for shape in body.shapes:
+            shape.collision_type = kind
+        self.space.reindex_shapes_for_body(body)
+
+    # geometry for sensing -----------------------------------------------
+    def obstacle_circles(self) -> np.ndarray:
+        """(C, 3) every circular obstacle now: static, moving, broken AUVs."""
+        parts = [self.layout.circles, self.dyn_state[:, :3]]
+        broken = ~self.auv_working
+        if broken.any():
+            r = np.full((int(broken.sum()), 1), self.cfg.auv_radius)
+            parts.append(np.hstack([self.auv_pos[broken], r]))
+        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+
+
+def _ramp(v0: np.ndarray, target: np.ndarray, dv: float, steps: int) -> np.ndarray:
+    """(steps, N, 2) velocities moving from `v0` toward `target` by at most `dv`
+    (norm) per substep, along the straight line between them."""
+    diff = target - v0
+    dist = np.sqrt((diff * diff).sum(axis=1))  # (N,)
+    k = np.arange(1, steps + 1)[:, None] * dv  # (S, 1)
+    frac = np.minimum(1.0, k / np.maximum(dist, 1e-12))  # (S, N)
+    return v0 + frac[..., None] * diff
