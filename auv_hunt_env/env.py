@@ -16,7 +16,8 @@ from .layout import Layout, make_layout
 from .observation import ObservationLayout
 from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
 from .scenarios import make_scenario
-from .sensing import ExploredMap, TeamKnowledge, ray_directions, sonar
+from .geometry import Sonar
+from .sensing import ExploredMap, TeamKnowledge, ray_directions
 from .targets import TargetBehaviour
 from .world import World
 
@@ -124,11 +125,15 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.agents: list[str] = []
         self._layouts = {"pursuers": ObservationLayout("pursuers", cfg), "targets": ObservationLayout("targets", cfg)}
         self._obs_space = {t: lay.space() for t, lay in self._layouts.items()}
+        self._slices = {k: s for k, (s, _) in self._layouts["pursuers"].parts.items()}
         if cfg.action_type == "continuous":
             self._act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         else:
             self._act_space = spaces.Discrete(len(DISCRETE_HEADINGS))
-        self._rays = ray_directions(cfg.n_rays)
+        self._ray_dirs = ray_directions(cfg.n_rays)
+        self._index = {**{n: i for i, n in enumerate(self.auv_names)}, **{n: j for j, n in enumerate(self.target_names)}}
+        self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
+        self._zeros_a = np.zeros(cfg.n_auvs)
         self._others = np.array([[j for j in range(cfg.n_auvs) if j != i] for i in range(cfg.n_auvs)],
                                 dtype=np.intp).reshape(cfg.n_auvs, cfg.n_auvs - 1)
         self.state_space = self._make_state_space()
@@ -167,6 +172,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.layout: Layout = make_layout(cfg, rng)
         self.world = World(cfg, self.layout)
         self.polys = self.layout.polygon_set()
+        self.sonar = Sonar(self._ray_dirs, cfg.sensing_range, self.polys, cfg.area_size)
         self.explored = ExploredMap(cfg, self.layout.circles, self.polys)
         self.knowledge = TeamKnowledge(cfg.n_targets, cfg.sensing_range)
         self.targets = TargetBehaviour(cfg)
@@ -177,16 +183,16 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.n_breakdowns = 0
         self.caught_at = np.full(cfg.n_targets, np.nan)
         self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
+        self._sense()
         self.explored.mark(self.world.auv_pos)
-        self.knowledge.update(self.world.auv_pos, self.world.auv_working, self.world.target_pos,
-                              self.world.target_vel, 0.0)
+        self.knowledge.update(self._d2, self.world.auv_working, self.world.target_pos, self.world.target_vel, 0.0)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
         self.agents = self.possible_agents[:]
         self._pursuer_obs_all = self._pursuer_observations()
         if self.pursuer_policy is not None and not self.pursuers_learn:
             self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
-        self.trails: list[np.ndarray] = [np.vstack([self.world.auv_pos, self.world.target_pos])]
+        self.trails: list[np.ndarray] = [self.world.pos]
         if self._renderer is not None:
             self._renderer.reset()
         obs = self._observations(self.agents)
@@ -194,6 +200,13 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.render_mode == "human":
             self.render()
         return obs, infos
+
+    def _sense(self) -> None:
+        """One sonar sweep for every body and the target-AUV geometry."""
+        w = self.world
+        self._rays = self.sonar.sweep(w.pos, w.obstacle_circles())  # (A + T, R) metres
+        self._rel = w.target_pos[:, None, :] - w.auv_pos[None, :, :]  # (T, A, 2) target minus AUV
+        self._d2 = (self._rel * self._rel).sum(axis=2)
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
@@ -208,31 +221,38 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.targets_learn:
             target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
         else:
-            target_cmd = self.targets.act(self.np_random, w.target_pos, w.auv_pos, w.auv_working,
-                                          w.obstacle_circles(), self.polys)
+            target_cmd = self.targets.act(self.np_random, self._rel, self._d2, w.auv_working,
+                                          self._rays[cfg.n_auvs:], self._ray_dirs)
         contacts_set = w.step(auv_cmd, target_cmd)
         self.steps += 1
         t = w.time
-        contacts = np.zeros(cfg.n_auvs, bool)
-        contacts[list(contacts_set)] = True
-        self.n_collisions += len(contacts_set)
-        broken_now = due_breakdowns(cfg, t, w.auv_working, self.np_random)
-        for i in np.flatnonzero(broken_now):
-            w.break_auv(int(i))
-            self.events.append((t, "breakdown", int(i)))
-        self.n_breakdowns += int(broken_now.sum())
+        contacts = np.zeros(cfg.n_auvs)
+        if contacts_set:
+            contacts[list(contacts_set)] = 1.0
+            self.n_collisions += len(contacts_set)
+        broken_now = None
+        if self._breakdowns_possible:
+            broken_now = due_breakdowns(cfg, t, w.auv_working, self.np_random)
+            for i in np.flatnonzero(broken_now):
+                w.break_auv(int(i))
+                self.events.append((t, "breakdown", int(i)))
+            self.n_breakdowns += int(broken_now.sum())
+        self._sense()
         new_cells = self.explored.mark(w.auv_pos[w.auv_working])
-        new_found = self.knowledge.update(w.auv_pos, w.auv_working, w.target_pos, w.target_vel, t)
-        self.events += [(t, "found", int(j)) for j in np.flatnonzero(new_found)]
-        self.hold, caught_now = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, self.hold)
+        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t)
+        if new_found.any():
+            self.events += [(t, "found", int(j)) for j in np.flatnonzero(new_found)]
+        self.hold, caught_now = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, self.hold,
+                                             d2=self._d2)
+        n_caught = int(caught_now.sum())
         for j in np.flatnonzero(caught_now):
             w.stop_target(int(j))
             self.caught_at[j] = t
             self.events.append((t, "caught", int(j)))
-        self.trails.append(np.vstack([w.auv_pos, w.target_pos]))
+        self.trails.append(w.pos)
 
         success = not w.target_free.any()
-        failed = (cfg.collision == "fail" and contacts.any()) or not w.auv_working.any()
+        failed = (cfg.collision == "fail" and bool(contacts_set)) or not w.auv_working.any()
         end_all = success or failed
         timeout = self.steps >= cfg.max_cycles and not end_all
 
@@ -240,35 +260,42 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.pursuers_learn or self.pursuer_policy is not None:
             self._pursuer_obs_all = self._pursuer_observations()
         obs = self._observations(self.agents)
+        index = self._index
         if self.pursuers_learn:
-            near = self._nearest_known_target_distance()
-            approach = np.nan_to_num(self._near_target - near, nan=0.0, posinf=0.0, neginf=0.0)
-            self._near_target = near
-            parts = pursuer_reward_terms(cfg, int(caught_now.sum()), int(new_found.sum()),
-                                         new_cells / self.explored.n_free, contacts, approach)
-            cols = {k: np.broadcast_to(v, cfg.n_auvs).tolist() for k, v in parts.items()}
-            total = np.sum(list(cols.values()), axis=0).tolist()
-            for i, name in enumerate(self.auv_names):
-                if name in obs:
+            approach = self._approach()
+            team, own = pursuer_reward_terms(cfg, n_caught, int(new_found.sum()), new_cells / self.explored.n_free,
+                                             contacts, approach)
+            team_total = sum(team.values())
+            own_cols = {k: v.tolist() for k, v in own.items()}
+            total = (team_total + sum(own.values())).tolist()
+            broken = broken_now.tolist() if broken_now is not None else None
+            for name in self.agents:
+                if name[0] == "a":
+                    i = index[name]
                     rewards[name] = total[i]
-                    terms[name] = end_all or bool(broken_now[i])
+                    terms[name] = end_all or (broken is not None and broken[i])
                     truncs[name] = timeout
-                    infos[name] = {"reward_terms": {k: c[i] for k, c in cols.items()}}
+                    infos[name] = {"reward_terms": {**team, **{k: c[i] for k, c in own_cols.items()}}}
         if self.targets_learn:
             parts = target_reward_terms(cfg, w.target_free.astype(float), caught_now.astype(float))
             cols = {k: v.tolist() for k, v in parts.items()}
-            total = np.sum(list(cols.values()), axis=0).tolist()
-            for j, name in enumerate(self.target_names):
-                if name in obs:
+            total = sum(parts.values()).tolist()
+            caught = caught_now.tolist()
+            for name in self.agents:
+                if name[0] == "t":
+                    j = index[name]
                     rewards[name] = total[j]
-                    terms[name] = end_all or bool(caught_now[j])
+                    terms[name] = end_all or caught[j]
                     truncs[name] = timeout
                     infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
         if end_all or timeout:
             stats = self.episode_stats(success)
             for name in infos:
                 infos[name]["episode"] = stats
-        self.agents = [a for a in self.agents if not (terms[a] or truncs[a])]
+        if end_all or timeout:
+            self.agents = []
+        elif n_caught or broken_now is not None:
+            self.agents = [a for a in self.agents if not terms[a]]
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terms, truncs, infos
@@ -330,7 +357,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                     raise ValueError(f"action for {names[k]} must have shape (2,), got shape {one.shape}")
                 if np.isnan(one).any():
                     raise ValueError(f"action for {names[k]} contains NaN: {one}")
-        np.clip(v, -1.0, 1.0, out=v)
+        np.maximum(v, -1.0, out=v)
+        np.minimum(v, 1.0, out=v)
         norm = np.sqrt((v * v).sum(axis=1, keepdims=True))
         out[present] = v / np.maximum(norm, 1.0)
         return out * speed
@@ -360,31 +388,31 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         return out
 
     def _pursuer_observations(self) -> np.ndarray:
-        cfg, w, lay, kn = self.config, self.world, self._layouts["pursuers"], self.knowledge
-        p, v = w.auv_pos, w.auv_vel
-        size, vs, tl = cfg.area_size, lay.vel_scale, cfg.time_limit
-        out = np.empty((cfg.n_auvs, lay.size), np.float32)
-        part = lay.parts
-        out[:, part["position"][0]] = p * (2.0 / size) - 1.0
-        out[:, part["velocity"][0]] = v * (1.0 / vs)
-        out[:, part["sonar"][0]] = sonar(p, self._rays, cfg.sensing_range, w.obstacle_circles(), self.polys, size)
-        found = kn.found.astype(float)
-        tab = np.empty((cfg.n_auvs, cfg.n_targets, 7))
-        tab[:, :, 0] = found
-        tab[:, :, 1] = found * ~w.target_free
-        tab[:, :, 2:4] = (kn.pos[None] - p[:, None]) * (found[None, :, None] / size)
-        tab[:, :, 4:6] = kn.vel[None] * (found[:, None] / vs)
-        tab[:, :, 6] = (w.time - kn.seen_at) * found / tl
-        out[:, part["targets"][0]] = tab.reshape(cfg.n_auvs, -1)
-        o = self._others
-        mates = np.empty((cfg.n_auvs, cfg.n_auvs - 1, 5))
-        mates[:, :, 0] = w.auv_working[o]
-        mates[:, :, 1:3] = (p[o] - p[:, None]) * (1.0 / size)
-        mates[:, :, 3:5] = v[o] * (1.0 / vs)
-        out[:, part["teammates"][0]] = mates.reshape(cfg.n_auvs, -1)
-        out[:, part["explored"][0]] = self.explored.coarse.ravel()
-        out[:, part["time"][0]] = w.time / tl
-        np.clip(out, lay.low, lay.high, out=out)
+        """(A, size) observations of every AUV (broken ones too, for their final step)."""
+        cfg, w, lay, kn, sl = self.config, self.world, self._layouts["pursuers"], self.knowledge, self._slices
+        n, size = cfg.n_auvs, cfg.area_size
+        p = w.auv_pos * (1.0 / size)
+        own = np.hstack([w.auv_working[:, None], p, w.auv_vel * (1.0 / lay.vel_scale)])  # (A, 5)
+        out = np.empty((n, lay.size), np.float32)
+        out[:, sl["position"]] = p * 2.0 - 1.0
+        out[:, sl["velocity"]] = own[:, 3:]
+        out[:, sl["sonar"]] = self._rays[:n] * (1.0 / cfg.sensing_range)
+        if kn.found.any():
+            found = kn.found.astype(float)
+            row = np.column_stack([found, found * ~w.target_free, kn.pos * (1.0 / size), kn.vel * (1.0 / lay.vel_scale),
+                                   (w.time - kn.seen_at) * (1.0 / cfg.time_limit)]) * found[:, None]  # (T, 7)
+            tab = np.repeat(row[None], n, axis=0)
+            tab[:, :, 2:4] -= p[:, None, :] * found[None, :, None]
+            out[:, sl["targets"]] = tab.reshape(n, -1)
+        else:
+            out[:, sl["targets"]] = 0.0
+        mates = own[self._others]  # (A, A-1, 5)
+        mates[:, :, 1:3] -= p[:, None, :]
+        out[:, sl["teammates"]] = mates.reshape(n, -1)
+        out[:, sl["explored"]] = self.explored.coarse.reshape(-1)
+        out[:, sl["time"]] = w.time / cfg.time_limit
+        np.maximum(out, lay.low, out=out)
+        np.minimum(out, lay.high, out=out)
         return out
 
     def _target_observations(self) -> np.ndarray:
@@ -395,17 +423,27 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         part = lay.parts
         out[:, part["position"][0]] = p * (2.0 / size) - 1.0
         out[:, part["velocity"][0]] = v * (1.0 / vs)
-        out[:, part["sonar"][0]] = sonar(p, self._rays, cfg.sensing_range, w.obstacle_circles(), self.polys, size)
-        rel = w.auv_pos[None] - p[:, None]  # (T, A, 2)
-        sensed = (((rel * rel).sum(axis=2) <= cfg.target_sensing_range ** 2) & w.auv_working[None]).astype(float)
+        out[:, part["sonar"][0]] = self._rays[cfg.n_auvs:] * (1.0 / cfg.sensing_range)
+        rel = -self._rel  # (T, A, 2) AUV minus target
+        sensed = ((self._d2 <= cfg.target_sensing_range ** 2) & w.auv_working[None]).astype(float)
         tab = np.empty((cfg.n_targets, cfg.n_auvs, 5))
         tab[:, :, 0] = sensed
         tab[:, :, 1:3] = rel * (sensed[..., None] / size)
         tab[:, :, 3:5] = w.auv_vel[None] * (sensed[..., None] / vs)
         out[:, part["pursuers"][0]] = tab.reshape(cfg.n_targets, -1)
         out[:, part["time"][0]] = w.time / cfg.time_limit
-        np.clip(out, lay.low, lay.high, out=out)
+        np.maximum(out, lay.low, out=out)
+        np.minimum(out, lay.high, out=out)
         return out
+
+    def _approach(self) -> np.ndarray:
+        """(A,) metres each AUV got closer to its nearest known free target this step."""
+        if self.config.reward_approach == 0:
+            return self._zeros_a
+        near = self._nearest_known_target_distance()
+        gain = np.nan_to_num(self._near_target - near, nan=0.0, posinf=0.0, neginf=0.0)
+        self._near_target = near
+        return gain
 
     def _nearest_known_target_distance(self) -> np.ndarray:
         """(A,) distance from each AUV to its nearest found, free target (inf if none)."""

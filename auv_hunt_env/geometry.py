@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PolygonSet", "ray_cast", "nearest_surface", "near_circles"]
+__all__ = ["PolygonSet", "Sonar", "ray_cast", "nearest_surface", "near_circles"]
 
 
 @dataclass(frozen=True)
@@ -76,56 +76,72 @@ def near_circles(circles: np.ndarray, points: np.ndarray, reach: float) -> np.nd
 _EMPTY = PolygonSet.build([])
 
 
-def ray_cast(
-    origins: np.ndarray,
-    directions: np.ndarray,
-    max_range: float,
-    circles: np.ndarray,
-    polygons: PolygonSet,
-    size: float,
-) -> np.ndarray:
-    """Distance along each ray to the first obstacle or wall, capped at `max_range`.
+class Sonar:
+    """Ray casts from many origins along fixed directions, with everything
+    that depends only on the directions, the walls and the static polygons
+    computed once. `sweep(origins, circles)` -> (P, R) distances."""
 
-    origins (P, 2), directions (R, 2) unit vectors -> (P, R). A ray starting
-    inside an obstacle reports 0.
-    """
-    ox = origins[:, 0:1]
-    oy = origins[:, 1:2]
-    dx = directions[:, 0]
-    dy = directions[:, 1]
-    # walls: the first wall each ray leaves the square through
-    with np.errstate(divide="ignore", invalid="ignore"):
-        tx = np.where(dx > 0, (size - ox) / dx, np.where(dx < 0, -ox / dx, np.inf))
-        ty = np.where(dy > 0, (size - oy) / dy, np.where(dy < 0, -oy / dy, np.inf))
-    best = np.minimum(np.minimum(tx, ty), max_range)
-    np.maximum(best, 0.0, out=best)
-    if len(circles):
-        cx = circles[:, 0] - ox  # (P, C)
-        cy = circles[:, 1] - oy
-        c2 = cx * cx + cy * cy - circles[:, 2] ** 2  # (P, C)
-        b = cx[:, None, :] * dx[None, :, None] + cy[:, None, :] * dy[None, :, None]  # (P, R, C)
-        disc = b * b - c2[:, None, :]
-        with np.errstate(invalid="ignore"):
-            t = b - np.sqrt(disc)
-        hit = (disc >= 0) & (t >= 0)
-        t = np.where(hit, t, np.inf)
-        t = np.where(c2[:, None, :] <= 0, 0.0, t)  # origin inside the circle
-        np.minimum(best, t.min(axis=2), out=best)
-    if len(polygons):
-        e = polygons.edges
-        ex = e[:, 2] - e[:, 0]
-        ey = e[:, 3] - e[:, 1]
-        wx = e[:, 0] - ox  # (P, E)
-        wy = e[:, 1] - oy
-        denom = dx[:, None] * ey[None, :] - dy[:, None] * ex[None, :]  # (R, E)
+    def __init__(self, directions: np.ndarray, max_range: float, polygons: PolygonSet, size: float):
+        self.dirs = np.asarray(directions, float)
+        self.max_range = float(max_range)
+        self.polygons = polygons
+        dx, dy = self.dirs[:, 0], self.dirs[:, 1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            inv = 1.0 / denom
-            t = (wx[:, None, :] * ey - wy[:, None, :] * ex) * inv  # (P, R, E)
-            u = (wx[:, None, :] * dy[:, None] - wy[:, None, :] * dx[:, None]) * inv
-        hit = (t >= 0) & (u >= 0) & (u <= 1)
-        t = np.where(hit, t, np.inf)
-        np.minimum(best, t.min(axis=2), out=best)
-    return best
+            # walls: leaving [0, size] along x at t = (bound - ox) / dx = wall_x - ox * inv_dx
+            self.inv_dx, self.inv_dy = 1.0 / dx, 1.0 / dy
+            self.wall_x = np.where(dx >= 0, size, 0.0) * self.inv_dx
+            self.wall_y = np.where(dy >= 0, size, 0.0) * self.inv_dy
+            if len(polygons):
+                e = polygons.edges
+                ex, ey = e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]
+                # ray o + t d meets edge a + u (b - a): t = (a x e - o x e) / (d x e), u = (a x d - o x d) / (d x e)
+                self.inv = 1.0 / (dx[:, None] * ey - dy[:, None] * ex)  # (R, E)
+                self.t0 = (e[:, 0] * ey - e[:, 1] * ex) * self.inv
+                self.u0 = (e[:, 0][None, :] * dy[:, None] - e[:, 1][None, :] * dx[:, None]) * self.inv
+                self.cross_e = np.stack([ey, -ex])  # o @ cross_e = o x e  (P, E)
+                self.cross_d = np.stack([dy, -dx])  # o @ cross_d = o x d  (P, R)
+                self.normals_t = polygons.normals.T.copy()
+
+    def sweep(self, origins: np.ndarray, circles: np.ndarray) -> np.ndarray:
+        """Distance along each ray to the first wall or obstacle, capped at the
+        range; 0 for an origin inside an obstacle. origins (P, 2), circles (C, 3)."""
+        ox, oy = origins[:, 0:1], origins[:, 1:2]
+        with np.errstate(divide="ignore", invalid="ignore"):
+            best = np.fmin(self.wall_x - ox * self.inv_dx, self.wall_y - oy * self.inv_dy)  # fmin skips 0 * inf
+        np.fmin(best, self.max_range, out=best)
+        np.maximum(best, 0.0, out=best)
+        if len(circles):
+            cx = circles[:, 0] - ox  # (P, C)
+            cy = circles[:, 1] - oy
+            c2 = cx * cx + cy * cy - circles[:, 2] * circles[:, 2]
+            b = cx[:, None, :] * self.dirs[:, 0:1] + cy[:, None, :] * self.dirs[:, 1:2]  # (P, R, C)
+            with np.errstate(invalid="ignore"):
+                np.fmin(best, _first_hit_circles(b, c2), out=best)
+        if len(self.polygons):
+            with np.errstate(invalid="ignore"):
+                t = self.t0 - (origins @ self.cross_e)[:, None, :] * self.inv  # (P, R, E)
+                u = self.u0 - (origins @ self.cross_d)[:, :, None] * self.inv
+                t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf  # misses; NaN for edges parallel to a ray
+            np.fmin(best, t.min(axis=2), out=best)
+            side = origins @ self.normals_t - self.polygons.offsets  # (P, E) > 0 outside that edge
+            best[(np.maximum.reduceat(side, self.polygons.starts, axis=1) <= 0).any(axis=1)] = 0.0
+        return best
+
+
+def ray_cast(origins: np.ndarray, directions: np.ndarray, max_range: float, circles: np.ndarray,
+             polygons: PolygonSet, size: float) -> np.ndarray:
+    """One-off `Sonar(directions, max_range, polygons, size).sweep(origins, circles)`."""
+    return Sonar(directions, max_range, polygons, size).sweep(origins, circles)
+
+
+def _first_hit_circles(b: np.ndarray, c2: np.ndarray) -> np.ndarray:
+    """Nearest non-negative ray parameter over circles (P, R); 0 when the
+    origin is inside a circle, inf when every circle is missed."""
+    c2 = c2[:, None, :]
+    t = b - np.sqrt(b * b - c2)  # NaN where the line misses the circle
+    t[~(t >= 0)] = np.inf  # misses (NaN) and circles behind the origin
+    t[np.broadcast_to(c2 <= 0, t.shape)] = 0.0
+    return t.min(axis=2)
 
 
 def nearest_surface(

@@ -20,19 +20,24 @@ def encircled(target: np.ndarray, hunters: np.ndarray) -> bool:
     return bool(gaps.max() < math.pi - 1e-9)
 
 
-def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold) -> tuple[np.ndarray, np.ndarray]:
+def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=None) -> tuple[np.ndarray, np.ndarray]:
     """One step of the capture rule.
 
     A free target is *surrounded* when at least `capture_count` working AUVs lie
     within `capture_radius` and encircle it. `hold` counts consecutive
     surrounded steps; a target is caught when it reaches `capture_hold_steps`.
+    `d2` (T, A), the squared target-AUV distances, may be passed if known.
     Returns (new hold counts, newly caught mask).
     """
-    d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
-    near = ((d * d).sum(axis=2) <= cfg.capture_radius ** 2) & working[None, :]
-    counts = near.sum(axis=1)
+    if d2 is None:
+        d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
+        d2 = (d * d).sum(axis=2)
+    near = (d2 <= cfg.capture_radius ** 2) & working
+    candidates = free & (near.sum(axis=1) >= cfg.capture_count)
     surrounded = np.zeros(len(target_pos), bool)
-    for j in np.flatnonzero(free & (counts >= cfg.capture_count)):
+    if not candidates.any():
+        return np.zeros_like(hold), surrounded
+    for j in np.flatnonzero(candidates):
         surrounded[j] = encircled(target_pos[j], auv_pos[near[j]])
     hold = np.where(surrounded, hold + 1, 0)
     return hold, surrounded & (hold >= cfg.capture_hold_steps)
@@ -51,16 +56,16 @@ def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.ra
 
 
 def pursuer_reward_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float,
-                         contacts: np.ndarray, approach: np.ndarray) -> dict[str, np.ndarray | float]:
-    """Named reward terms for the pursuers; team terms are scalars, own terms (A,)."""
-    return {
+                         contacts: np.ndarray, approach: np.ndarray) -> tuple[dict[str, float], dict[str, np.ndarray]]:
+    """Named reward terms for the pursuers: (team terms shared by all, own terms (A,))."""
+    team = {
         "capture": cfg.reward_capture * n_caught,
         "detection": cfg.reward_detection * n_found,
         "explore": cfg.reward_explore * new_explored,
         "time": cfg.reward_time,
-        "collision": cfg.reward_collision * contacts,
-        "approach": cfg.reward_approach * approach,
     }
+    own = {"collision": cfg.reward_collision * contacts, "approach": cfg.reward_approach * approach}
+    return team, own
 
 
 def target_reward_terms(cfg: HuntConfig, alive: np.ndarray, caught_now: np.ndarray) -> dict[str, np.ndarray]:

@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from .config import HuntConfig
-from .geometry import PolygonSet, nearest_surface, ray_cast
+from .geometry import PolygonSet, nearest_surface
 
 __all__ = ["ray_directions", "ExploredMap", "TeamKnowledge"]
 
@@ -17,12 +17,6 @@ def ray_directions(n_rays: int) -> np.ndarray:
     the vehicles are omnidirectional and have no body heading)."""
     a = np.arange(n_rays) * (2 * math.pi / n_rays)
     return np.stack([np.cos(a), np.sin(a)], axis=1)
-
-
-def sonar(origins: np.ndarray, dirs: np.ndarray, cfg_range: float, circles: np.ndarray,
-          polys: PolygonSet, size: float) -> np.ndarray:
-    """Ray distances normalised to [0, 1] by the sonar range."""
-    return ray_cast(origins, dirs, cfg_range, circles, polys, size) * (1.0 / cfg_range)
 
 
 class ExploredMap:
@@ -105,15 +99,16 @@ class TeamKnowledge:
         self.vel = np.zeros((n_targets, 2))
         self.seen_at = np.zeros(n_targets)
 
-    def update(self, auv_pos, working, target_pos, target_vel, time) -> np.ndarray:
-        """Sense targets within range of working AUVs; returns newly found mask."""
-        d = auv_pos[:, None, :] - target_pos[None, :, :]
-        close = ((d * d).sum(axis=2) <= self.range2) & working[:, None]  # (A, T)
-        self.sensed = close.any(axis=0)
+    def update(self, d2: np.ndarray, working: np.ndarray, target_pos: np.ndarray, target_vel: np.ndarray,
+               time: float) -> np.ndarray:
+        """Sense targets within range of working AUVs, given squared target-AUV
+        distances `d2` (T, A); returns the newly found mask."""
+        self.sensed = ((d2 <= self.range2) & working).any(axis=1)
         new = self.sensed & ~self.found
-        self.found |= self.sensed
         s = self.sensed
-        self.pos[s] = target_pos[s]
-        self.vel[s] = target_vel[s]
-        self.seen_at[s] = time
+        if s.any():
+            self.found |= s
+            self.pos[s] = target_pos[s]
+            self.vel[s] = target_vel[s]
+            self.seen_at[s] = time
         return new

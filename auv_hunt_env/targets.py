@@ -7,7 +7,6 @@ import math
 import numpy as np
 
 from .config import HuntConfig
-from .geometry import PolygonSet, nearest_surface
 
 __all__ = ["TargetBehaviour", "widest_gap_bisector"]
 
@@ -44,30 +43,34 @@ class TargetBehaviour:
         self.speed = rng.uniform(0, self.cfg.target_wander_speed, n)
         self.step_count = 0
 
-    def act(self, rng: np.random.Generator, target_pos: np.ndarray, auv_pos: np.ndarray,
-            working: np.ndarray, circles: np.ndarray, polys: PolygonSet) -> np.ndarray:
+    def act(self, rng: np.random.Generator, rel: np.ndarray, d2: np.ndarray, working: np.ndarray,
+            rays: np.ndarray, ray_dirs: np.ndarray) -> np.ndarray:
+        """Velocity demands (T, 2) from what the targets sense: `rel` (T, A, 2)
+        target-minus-AUV vectors with squared lengths `d2` (T, A), and the
+        targets' sonar `rays` (T, R) in metres along `ray_dirs` (R, 2)."""
         cfg = self.cfg
         n = cfg.n_targets
         if self.step_count % self.draw_every == 0:
             self.speed = rng.uniform(0, cfg.target_wander_speed, n)
             self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
         self.step_count += 1
-        dist, away = nearest_surface(target_pos, circles, polys, cfg.area_size, reach=REPULSION_RANGE)
-        push = np.clip(1.0 / np.maximum(dist, 1e-3) - 1.0 / REPULSION_RANGE, 0.0, None)
-        repulsion = REPULSION_GAIN * push[:, None] * away
-        wander_dir = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
-        rel = target_pos[:, None, :] - auv_pos[None, :, :]  # (T, A, 2)
-        d2 = (rel * rel).sum(axis=2)
+        # walls and obstacles seen by the sonar push back (inverse distance inside REPULSION_RANGE)
+        push = np.clip(1.0 / np.maximum(rays, 1e-3) - 1.0 / REPULSION_RANGE, 0.0, None)  # (T, R)
+        repulsion = -(REPULSION_GAIN * 4.0 / len(ray_dirs)) * (push @ ray_dirs)
         sensed = (d2 <= self.range2) & working[None, :]
         fleeing = sensed.any(axis=1)
-        flee = _unit((rel / np.maximum(d2, 1e-9)[..., None] * sensed[..., None]).sum(axis=1))
-        for j in np.flatnonzero(sensed.sum(axis=1) >= 2):
-            r = -rel[j, sensed[j]]  # target -> AUV
-            b = widest_gap_bisector(np.arctan2(r[:, 1], r[:, 0]))
-            flee[j] = _unit(0.5 * flee[j] + 0.5 * np.array([math.cos(b), math.sin(b)]))
-        direction = _unit(np.where(fleeing[:, None], flee, wander_dir) + repulsion)
+        if fleeing.any():
+            flee = _unit((rel * (sensed / np.maximum(d2, 1e-9))[..., None]).sum(axis=1))
+            for j in np.flatnonzero(sensed.sum(axis=1) >= 2):
+                r = -rel[j, sensed[j]]  # target -> AUV
+                b = widest_gap_bisector(np.arctan2(r[:, 1], r[:, 0]))
+                flee[j] = _unit(0.5 * flee[j] + 0.5 * np.array([math.cos(b), math.sin(b)]))
+        else:
+            flee = 0.0
+        wander = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
+        direction = _unit(np.where(fleeing[:, None], flee, wander) + repulsion)
         # a wandering target turns away from what repels it instead of pushing into it
-        turned = (~fleeing) & (push > 0)
+        turned = (~fleeing) & push.any(axis=1)
         self.heading = np.where(turned, np.arctan2(direction[:, 1], direction[:, 0]), self.heading)
         speed = np.where(fleeing, cfg.target_speed, self.speed)
         return direction * speed[:, None]

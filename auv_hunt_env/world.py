@@ -6,6 +6,7 @@ geometry); nothing outside this module touches pymunk objects.
 
 from __future__ import annotations
 
+import functools
 import math
 
 import numpy as np
@@ -15,6 +16,27 @@ from .config import HuntConfig
 from .layout import Layout
 
 __all__ = ["World", "current_velocity"]
+
+try:  # pymunk's own C bindings skip the Python property layer in the substep loop (4x faster)
+    from pymunk._chipmunk import lib as _cp
+
+    def _velocity_setter(body: pymunk.Body):
+        return functools.partial(_cp.cpBodySetVelocity, body._body)
+
+    def _state_reader(body: pymunk.Body):
+        get_p, get_v, handle = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, body._body
+
+        def read() -> tuple[float, float, float, float]:
+            p, v = get_p(handle), get_v(handle)
+            return p.x, p.y, v.x, v.y
+
+        return read
+except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
+    def _velocity_setter(body: pymunk.Body):
+        return lambda v: setattr(body, "velocity", v)
+
+    def _state_reader(body: pymunk.Body):
+        return lambda: (*body.position, *body.velocity)
 
 AUV, TARGET, OBSTACLE, WALL = 1, 2, 3, 4
 _WALL_THICKNESS = 2.0
@@ -64,18 +86,28 @@ class World:
         self.contacts: set[int] = set()
         self.space.on_collision(AUV, OBSTACLE, begin=self._on_contact)
         self.space.on_collision(AUV, WALL, begin=self._on_contact)
-        n_a, n_t = cfg.n_auvs, cfg.n_targets
-        self.auv_pos = np.asarray(layout.auv_starts, float).copy()
-        self.target_pos = np.asarray(layout.target_starts, float).copy()
-        self.auv_vel = np.zeros((n_a, 2))
-        self.target_vel = np.zeros((n_t, 2))
-        self.auv_thrust = np.zeros((n_a, 2))  # water-relative velocity
-        self.target_thrust = np.zeros((n_t, 2))
+        n_a = cfg.n_auvs
+        self.n_auvs = n_a
+        self.bodies = self.auv_bodies + self.target_bodies  # AUVs first, then targets
+        self.pos = np.vstack([layout.auv_starts, layout.target_starts]).astype(float)  # (N, 2)
+        self.vel = np.zeros_like(self.pos)
+        self.thrust = np.zeros_like(self.pos)  # water-relative velocity of each body
+        self.max_dv = np.r_[np.full(n_a, self.auv_dv), np.full(cfg.n_targets, self.target_dv)]
+        self.moving = np.ones(len(self.bodies), bool)  # working AUVs and free targets
+        self._setters = [_velocity_setter(b) for b in self.bodies]
+        self._readers = [_state_reader(b) for b in self.bodies]
+        self._live = list(enumerate(self._setters))
+        self._split()
         self.dyn_state = layout.dynamic.copy()  # x, y, r, vx, vy
-        self.auv_working = np.ones(n_a, bool)
-        self.target_free = np.ones(n_t, bool)  # not caught
         self.path_length = np.zeros(n_a)
         self.time = 0.0
+
+    def _split(self) -> None:
+        """Per-team views of the combined arrays."""
+        a = self.n_auvs
+        self.auv_pos, self.target_pos = self.pos[:a], self.pos[a:]
+        self.auv_vel, self.target_vel = self.vel[:a], self.vel[a:]
+        self.auv_working, self.target_free = self.moving[:a], self.moving[a:]
 
     # construction -------------------------------------------------------
     def _add_walls(self) -> None:
@@ -122,73 +154,63 @@ class World:
     def step(self, auv_cmd: np.ndarray, target_cmd: np.ndarray) -> set[int]:
         """Advance one control step; returns the AUVs that began touching an
         obstacle, a broken AUV or a wall during it."""
-        cfg = self.cfg
         self.contacts = set()
-        auv_cmd = np.where(self.auv_working[:, None], auv_cmd, 0.0)
-        target_cmd = np.where(self.target_free[:, None], target_cmd, 0.0)
-        cur_a = current_velocity(cfg, self.auv_pos) * self.auv_working[:, None]
-        cur_t = current_velocity(cfg, self.target_pos) * self.target_free[:, None]
-        live_a = [(i, b) for i, b in enumerate(self.auv_bodies) if self.auv_working[i]]
-        live_t = [(i, b) for i, b in enumerate(self.target_bodies) if self.target_free[i]]
-        start = self.auv_pos.copy()
-        va = _ramp(self.auv_thrust, auv_cmd, self.auv_dv, self.substeps)  # (S, A, 2)
-        vt = _ramp(self.target_thrust, target_cmd, self.target_dv, self.substeps)
-        self.auv_thrust, self.target_thrust = va[-1], vt[-1]
-        va = (va + cur_a).tolist()
-        vt = (vt + cur_t).tolist()
-        for k in range(self.substeps):
-            vak, vtk = va[k], vt[k]
-            for i, b in live_a:
-                b.velocity = vak[i]
-            for i, b in live_t:
-                b.velocity = vtk[i]
-            self.space.step(self.sub_dt)
-        self._read_state()
-        self._bounce_dynamic()
-        self.path_length += np.linalg.norm(self.auv_pos - start, axis=1)
-        self.time += cfg.dt
+        cmd = np.vstack([auv_cmd, target_cmd])
+        cmd[~self.moving] = 0.0
+        ramp = _ramp(self.thrust, cmd, self.max_dv, self.substeps)  # (S, N, 2)
+        self.thrust = ramp[-1]
+        if self.cfg.current != "none":
+            ramp = ramp + current_velocity(self.cfg, self.pos) * self.moving[:, None]
+        velocities = ramp.tolist()
+        live, step, dt = self._live, self.space.step, self.sub_dt
+        for v in velocities:
+            for i, set_velocity in live:
+                set_velocity(v[i])
+            step(dt)
+        start = self.auv_pos
+        state = np.array([read() for read in self._readers])
+        self.pos, self.vel = state[:, :2], state[:, 2:]
+        self._split()
+        if self.dyn_bodies:
+            self._move_dynamic()
+        d = self.auv_pos - start
+        self.path_length += np.sqrt((d * d).sum(axis=1))
+        self.time += self.cfg.dt
         return self.contacts
 
-    def _read_state(self) -> None:
-        a = np.array([(*b.position, *b.velocity) for b in self.auv_bodies]).reshape(-1, 4)
-        t = np.array([(*b.position, *b.velocity) for b in self.target_bodies]).reshape(-1, 4)
-        self.auv_pos, self.auv_vel = a[:, :2], a[:, 2:]
-        self.target_pos, self.target_vel = t[:, :2], t[:, 2:]
-        if self.dyn_bodies:
-            self.dyn_state[:, :2] = [tuple(b.position) for b in self.dyn_bodies]
-
-    def _bounce_dynamic(self) -> None:
+    def _move_dynamic(self) -> None:
+        """Read moving obstacles and bounce them off the walls."""
         s = self.cfg.area_size
         for k, body in enumerate(self.dyn_bodies):
-            x, y, r, vx, vy = self.dyn_state[k]
+            x, y = body.position
+            r, vx, vy = self.dyn_state[k, 2:]
             if (x - r <= 0 and vx < 0) or (x + r >= s and vx > 0):
                 vx = -vx
             if (y - r <= 0 and vy < 0) or (y + r >= s and vy > 0):
                 vy = -vy
-            self.dyn_state[k, 3:] = vx, vy
+            self.dyn_state[k] = x, y, r, vx, vy
             body.velocity = (float(vx), float(vy))
 
     # events -------------------------------------------------------------
     def break_auv(self, i: int) -> None:
         """AUV `i` stops and stays as a static obstacle."""
-        self._freeze(self.auv_bodies[i], OBSTACLE)
-        self.auv_working[i] = False
-        self.auv_thrust[i] = 0.0
-        self.auv_vel[i] = 0.0
+        self._freeze(i, OBSTACLE)
 
     def stop_target(self, j: int) -> None:
         """Target `j` is caught: it stops where it is."""
-        self._freeze(self.target_bodies[j], TARGET)
-        self.target_free[j] = False
-        self.target_thrust[j] = 0.0
-        self.target_vel[j] = 0.0
+        self._freeze(self.n_auvs + j, TARGET)
 
-    def _freeze(self, body: pymunk.Body, kind: int) -> None:
+    def _freeze(self, k: int, kind: int) -> None:
+        body = self.bodies[k]
         body.velocity = (0.0, 0.0)
         body.body_type = pymunk.Body.STATIC
         for shape in body.shapes:
             shape.collision_type = kind
         self.space.reindex_shapes_for_body(body)
+        self.moving[k] = False
+        self.thrust[k] = 0.0
+        self.vel[k] = 0.0
+        self._live = [(i, f) for i, f in enumerate(self._setters) if self.moving[i]]
 
     # geometry for sensing -----------------------------------------------
     def obstacle_circles(self) -> np.ndarray:
@@ -201,11 +223,11 @@ class World:
         return np.concatenate(parts) if len(parts) > 1 else parts[0]
 
 
-def _ramp(v0: np.ndarray, target: np.ndarray, dv: float, steps: int) -> np.ndarray:
-    """(steps, N, 2) velocities moving from `v0` toward `target` by at most `dv`
-    (norm) per substep, along the straight line between them."""
+def _ramp(v0: np.ndarray, target: np.ndarray, dv: np.ndarray, steps: int) -> np.ndarray:
+    """(steps, N, 2) velocities moving from `v0` toward `target` by at most
+    `dv[n]` (norm) per substep, along the straight line between them."""
     diff = target - v0
     dist = np.sqrt((diff * diff).sum(axis=1))  # (N,)
-    k = np.arange(1, steps + 1)[:, None] * dv  # (S, 1)
+    k = np.arange(1, steps + 1)[:, None] * dv  # (S, N)
     frac = np.minimum(1.0, k / np.maximum(dist, 1e-12))  # (S, N)
     return v0 + frac[..., None] * diff
