@@ -235,10 +235,19 @@ def _validate(c: HuntConfig) -> None:
         if not isinstance(c.obstacles, (tuple, list)) or not all(isinstance(o, (Circle, Polygon)) for o in c.obstacles):
             raise ValueError(f"obstacles must be None or a tuple of Circle/Polygon, got {c.obstacles!r}")
         for o in c.obstacles:
-            if isinstance(o, Polygon) and (len(o.vertices) < 3 or not _convex_ccw(o.vertices)):
-                raise ValueError(f"obstacles: polygon {o.vertices!r} must have >= 3 vertices, convex, counter-clockwise")
+            if isinstance(o, Circle):
+                _circle("obstacles", o, c.area_size)
+            elif not (isinstance(o.vertices, (tuple, list)) and len(o.vertices) >= 3 and all(
+                    isinstance(v, (tuple, list)) and len(v) == 2 and all(_is_real(k) for k in v) for v in o.vertices)
+                    and _convex_ccw(o.vertices)):
+                raise ValueError(f"obstacles: polygon {o.vertices!r} must have >= 3 finite (x, y) vertices, "
+                                 "convex, counter-clockwise")
     if not isinstance(c.dynamic_obstacles, (tuple, list)) or not all(isinstance(o, MovingCircle) for o in c.dynamic_obstacles):
         raise ValueError(f"dynamic_obstacles must be a tuple of MovingCircle, got {c.dynamic_obstacles!r}")
+    for o in c.dynamic_obstacles:
+        _circle("dynamic_obstacles", o, c.area_size)
+        if not (_is_real(o.vx) and _is_real(o.vy) and math.hypot(o.vx, o.vy) <= 20.0):
+            raise ValueError(f"dynamic_obstacles: velocity ({o.vx!r}, {o.vy!r}) must be finite with speed <= 20 m/s")
     _points("auv_starts", c.auv_starts, c.n_auvs, c.area_size)
     _points("target_starts", c.target_starts, c.n_targets, c.area_size)
     _real("start_clearance", c.start_clearance, 0.0, c.area_size)
@@ -287,6 +296,12 @@ def _validate(c: HuntConfig) -> None:
                 f"n_obstacles: {lo} obstacles of >= {c.obstacle_size[0]} m with {c.obstacle_gap} m gaps "
                 f"cannot fit a {c.area_size} m area (at most about {int(capacity)})"
             )
+
+
+def _circle(name: str, o: Circle | MovingCircle, area: float) -> None:
+    if not (_is_real(o.x) and _is_real(o.y) and _is_real(o.radius) and 0 < o.radius <= area / 2):
+        raise ValueError(f"{name}: circle ({o.x!r}, {o.y!r}, radius {o.radius!r}) needs a finite centre and "
+                         f"0 < radius <= area_size/2 = {area / 2}")
 
 
 def _convex_ccw(vertices: tuple[tuple[float, float], ...]) -> bool:

@@ -216,11 +216,11 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             raise RuntimeError("the episode has ended: call reset()")
         cfg, w = self.config, self.world
         self._check_keys(actions)
+        if self.targets_learn:  # validated before the pursuer policy runs, so a rejected call changes nothing
+            target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
         auv_cmd = (self._commands(actions, self.auv_names, cfg.auv_speed) if self.pursuers_learn
                    else self._scripted_pursuers())
-        if self.targets_learn:
-            target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
-        else:
+        if not self.targets_learn:
             target_cmd = self.targets.act(self.np_random, self._rel, self._d2, w.auv_working,
                                           self._rays[cfg.n_auvs:], self._ray_dirs)
         contacts_set = w.step(auv_cmd, target_cmd)
@@ -496,6 +496,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         w = self.world
         return {
             "size": self.config.area_size,
+            "explore_cell": self.config.explore_cell,
             "sensing_range": self.config.sensing_range,
             "capture_radius": self.config.capture_radius,
             "auv_radius": self.config.auv_radius,

@@ -87,15 +87,17 @@ class Sonar:
         self.polygons = polygons
         dx, dy = self.dirs[:, 0], self.dirs[:, 1]
         with np.errstate(divide="ignore", invalid="ignore"):
-            # walls: leaving [0, size] along x at t = (bound - ox) / dx = wall_x - ox * inv_dx
-            self.inv_dx, self.inv_dy = 1.0 / dx, 1.0 / dy
-            self.wall_x = np.where(dx >= 0, size, 0.0) * self.inv_dx
-            self.wall_y = np.where(dy >= 0, size, 0.0) * self.inv_dy
+            # walls: leaving [0, size] along x at t = (bound - ox) / dx = wall_x - ox * inv_dx;
+            # 1/0 becomes a huge finite number so the hot path needs no NaN handling
+            self.inv_dx, self.inv_dy = _safe_inverse(dx), _safe_inverse(dy)
+            self.wall_x = np.where(self.inv_dx > 0, size, 0.0) * self.inv_dx
+            self.wall_y = np.where(self.inv_dy > 0, size, 0.0) * self.inv_dy
             if len(polygons):
                 e = polygons.edges
                 ex, ey = e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]
                 # ray o + t d meets edge a + u (b - a): t = (a x e - o x e) / (d x e), u = (a x d - o x d) / (d x e)
-                self.inv = 1.0 / (dx[:, None] * ey - dy[:, None] * ex)  # (R, E)
+                denom = dx[:, None] * ey - dy[:, None] * ex  # (R, E); 0 for an edge parallel to a ray
+                self.inv = 1.0 / np.where(np.abs(denom) < 1e-12, np.nan, denom)  # NaN propagates silently
                 self.t0 = (e[:, 0] * ey - e[:, 1] * ex) * self.inv
                 self.u0 = (e[:, 0][None, :] * dy[:, None] - e[:, 1][None, :] * dx[:, None]) * self.inv
                 self.cross_e = np.stack([ey, -ex])  # o @ cross_e = o x e  (P, E)
@@ -106,23 +108,24 @@ class Sonar:
         """Distance along each ray to the first wall or obstacle, capped at the
         range; 0 for an origin inside an obstacle. origins (P, 2), circles (C, 3)."""
         ox, oy = origins[:, 0:1], origins[:, 1:2]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            best = np.fmin(self.wall_x - ox * self.inv_dx, self.wall_y - oy * self.inv_dy)  # fmin skips 0 * inf
-        np.fmin(best, self.max_range, out=best)
+        best = np.minimum(self.wall_x - ox * self.inv_dx, self.wall_y - oy * self.inv_dy)
+        np.minimum(best, self.max_range, out=best)
         np.maximum(best, 0.0, out=best)
         if len(circles):
             cx = circles[:, 0] - ox  # (P, C)
             cy = circles[:, 1] - oy
             c2 = cx * cx + cy * cy - circles[:, 2] * circles[:, 2]
             b = cx[:, None, :] * self.dirs[:, 0:1] + cy[:, None, :] * self.dirs[:, 1:2]  # (P, R, C)
-            with np.errstate(invalid="ignore"):
-                np.fmin(best, _first_hit_circles(b, c2), out=best)
+            disc = b * b - c2[:, None, :]
+            t = b - np.sqrt(np.maximum(disc, 0.0))
+            t[(disc < 0) | (t < 0)] = np.inf  # the line misses, or the circle is behind
+            np.minimum(best, t.min(axis=2), out=best)
+            best[(c2 <= 0).any(axis=1)] = 0.0  # origin inside a circle
         if len(self.polygons):
-            with np.errstate(invalid="ignore"):
-                t = self.t0 - (origins @ self.cross_e)[:, None, :] * self.inv  # (P, R, E)
-                u = self.u0 - (origins @ self.cross_d)[:, :, None] * self.inv
-                t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf  # misses; NaN for edges parallel to a ray
-            np.fmin(best, t.min(axis=2), out=best)
+            t = self.t0 - (origins @ self.cross_e)[:, None, :] * self.inv  # (P, R, E)
+            u = self.u0 - (origins @ self.cross_d)[:, :, None] * self.inv
+            t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf  # misses, and NaN for parallel edges
+            np.minimum(best, t.min(axis=2), out=best)
             side = origins @ self.normals_t - self.polygons.offsets  # (P, E) > 0 outside that edge
             best[(np.maximum.reduceat(side, self.polygons.starts, axis=1) <= 0).any(axis=1)] = 0.0
         return best
@@ -134,14 +137,9 @@ def ray_cast(origins: np.ndarray, directions: np.ndarray, max_range: float, circ
     return Sonar(directions, max_range, polygons, size).sweep(origins, circles)
 
 
-def _first_hit_circles(b: np.ndarray, c2: np.ndarray) -> np.ndarray:
-    """Nearest non-negative ray parameter over circles (P, R); 0 when the
-    origin is inside a circle, inf when every circle is missed."""
-    c2 = c2[:, None, :]
-    t = b - np.sqrt(b * b - c2)  # NaN where the line misses the circle
-    t[~(t >= 0)] = np.inf  # misses (NaN) and circles behind the origin
-    t[np.broadcast_to(c2 <= 0, t.shape)] = 0.0
-    return t.min(axis=2)
+def _safe_inverse(x: np.ndarray) -> np.ndarray:
+    """1 / x with zeros mapped to a huge finite value of the same sign convention."""
+    return 1.0 / np.where(np.abs(x) < 1e-12, 1e-12, x)
 
 
 def nearest_surface(

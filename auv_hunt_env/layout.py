@@ -45,6 +45,14 @@ def make_layout(cfg: HuntConfig, rng: np.random.Generator) -> Layout:
     dynamic = np.array([[o.x, o.y, o.radius, o.vx, o.vy] for o in cfg.dynamic_obstacles]).reshape(-1, 5)
     polys = PolygonSet.build(polygons)
     blockers = np.concatenate([circles, dynamic[:, :3]])
+    for name, starts, radius in (("auv_starts", cfg.auv_starts, cfg.auv_radius),
+                                 ("target_starts", cfg.target_starts, cfg.target_radius)):
+        if starts is not None:
+            dist, _ = nearest_surface(np.asarray(starts, float), blockers, polys, cfg.area_size)
+            if (dist < radius).any():
+                k = int(np.argmax(dist < radius))
+                raise ValueError(f"{name}: start {tuple(starts[k])} is inside or touching an obstacle or wall "
+                                 f"(needs {radius} m clearance)")
     if cfg.auv_starts is not None:
         auvs = np.asarray(cfg.auv_starts, float)
     else:

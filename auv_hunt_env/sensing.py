@@ -34,19 +34,27 @@ class ExploredMap:
         inside = (pts < cfg.area_size).all(axis=1)  # the last row/column may overhang the area
         self.free = ((dist > 0) & inside).reshape(self.n, self.n)
         self.n_free = max(int(self.free.sum()), 1)
-        self.explored = np.zeros((self.n, self.n), bool)
-        self._flat = self.explored.ravel()  # view: marks land in `explored`
-        self._free_flat = self.free.ravel()
-        self.n_explored = 0
         self.range2 = cfg.sensing_range ** 2
-        k = math.ceil(cfg.sensing_range / self.cell) + 1
+        k = math.ceil(cfg.sensing_range / self.cell) + 1  # search window half-width in cells
+        self._pad, self._stride = k, self.n + 2 * k
+        # grids padded by k never-free cells on every side, so window indices need no bounds checks
+        padded = np.zeros((self._stride, self._stride), bool)
+        self._flat = padded.ravel()
+        self.explored = padded[k:k + self.n, k:k + self.n]  # view: marks land here
+        free = np.zeros_like(padded)
+        free[k:k + self.n, k:k + self.n] = self.free
+        self._free_flat = free.ravel()
+        self.n_explored = 0
         o = np.arange(-k, k + 1)
         ox, oy = np.meshgrid(o, o)
-        self._ox, self._oy = ox.ravel(), oy.ravel()  # (W,) cell offsets of the search window
+        self._win = (oy * self._stride + ox).ravel()  # (W,) flat offsets of the window
+        self._wx, self._wy = ox.ravel() * self.cell, oy.ravel() * self.cell  # (W,) metres
         m = cfg.map_cells
         edges = np.linspace(0, self.n, m + 1).astype(int)
         coarse_of = np.searchsorted(edges, np.arange(self.n), side="right") - 1  # fine -> coarse index
-        self._coarse_of_cell = (coarse_of[:, None] * m + coarse_of[None, :]).ravel()
+        coarse_pad = np.zeros((self._stride, self._stride), np.intp)
+        coarse_pad[k:k + self.n, k:k + self.n] = coarse_of[:, None] * m + coarse_of[None, :]
+        self._coarse_of_cell = coarse_pad.ravel()
         self._coarse_free = np.bincount(self._coarse_of_cell[self._free_flat], minlength=m * m)
         self._coarse_explored = np.zeros(m * m, np.int64)
         self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
@@ -56,18 +64,20 @@ class ExploredMap:
         cells became explored."""
         if not len(positions):
             return 0
-        n, cell = self.n, self.cell
-        base = np.floor(positions * (1.0 / cell)).astype(np.intp)
-        ix = base[:, :1] + self._ox  # (P, W)
-        iy = base[:, 1:] + self._oy
-        dx = (ix + 0.5) * cell - positions[:, :1]
-        dy = (iy + 0.5) * cell - positions[:, 1:]
-        ok = (dx * dx + dy * dy <= self.range2) & (ix >= 0) & (ix < n) & (iy >= 0) & (iy < n)
-        idx = (iy * n + ix)[ok]
+        base = np.floor(positions * (1.0 / self.cell))
+        np.maximum(base, 0, out=base)
+        np.minimum(base, self.n - 1, out=base)
+        centre = (base + 0.5) * self.cell - positions  # (P, 2) own cell centre relative to the position
+        dx = centre[:, :1] + self._wx  # (P, W)
+        dy = centre[:, 1:] + self._wy
+        ok = dx * dx + dy * dy <= self.range2
+        flat = ((base[:, 1] + self._pad) * self._stride + base[:, 0] + self._pad).astype(np.intp)
+        idx = (flat[:, None] + self._win)[ok]
         idx = idx[~self._flat[idx]]
         if not len(idx):
             return 0
-        idx = np.unique(idx)
+        if len(positions) > 1:
+            idx = np.unique(idx)
         self._flat[idx] = True
         idx = idx[self._free_flat[idx]]
         if len(idx):

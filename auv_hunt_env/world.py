@@ -17,11 +17,16 @@ from .layout import Layout
 
 __all__ = ["World", "current_velocity"]
 
+AUV, TARGET, OBSTACLE, WALL = 1, 2, 3, 4
+_WALL_THICKNESS = 2.0
+
 try:  # pymunk's own C bindings skip the Python property layer in the substep loop (4x faster)
     from pymunk._chipmunk import lib as _cp
 
-    def _velocity_setter(body: pymunk.Body):
-        return functools.partial(_cp.cpBodySetVelocity, body._body)
+    def _controller(body: pymunk.Body):
+        """(read velocity, set force) callables of `body`."""
+        handle = body._body
+        return functools.partial(_cp.cpBodyGetVelocity, handle), functools.partial(_cp.cpBodySetForce, handle)
 
     def _state_reader(body: pymunk.Body):
         get_p, get_v, handle = _cp.cpBodyGetPosition, _cp.cpBodyGetVelocity, body._body
@@ -32,14 +37,11 @@ try:  # pymunk's own C bindings skip the Python property layer in the substep lo
 
         return read
 except (ImportError, AttributeError):  # pragma: no cover - other pymunk builds
-    def _velocity_setter(body: pymunk.Body):
-        return lambda v: setattr(body, "velocity", v)
+    def _controller(body: pymunk.Body):
+        return (lambda: body.velocity), (lambda f: setattr(body, "force", f))
 
     def _state_reader(body: pymunk.Body):
         return lambda: (*body.position, *body.velocity)
-
-AUV, TARGET, OBSTACLE, WALL = 1, 2, 3, 4
-_WALL_THICKNESS = 2.0
 
 
 def current_velocity(cfg: HuntConfig, points: np.ndarray) -> np.ndarray:
@@ -94,9 +96,9 @@ class World:
         self.thrust = np.zeros_like(self.pos)  # water-relative velocity of each body
         self.max_dv = np.r_[np.full(n_a, self.auv_dv), np.full(cfg.n_targets, self.target_dv)]
         self.moving = np.ones(len(self.bodies), bool)  # working AUVs and free targets
-        self._setters = [_velocity_setter(b) for b in self.bodies]
+        self._controls = [_controller(b) for b in self.bodies]
         self._readers = [_state_reader(b) for b in self.bodies]
-        self._live = list(enumerate(self._setters))
+        self._live = [(i, *c) for i, c in enumerate(self._controls)]
         self._split()
         self.dyn_state = layout.dynamic.copy()  # x, y, r, vx, vy
         self.path_length = np.zeros(n_a)
@@ -163,9 +165,13 @@ class World:
             ramp = ramp + current_velocity(self.cfg, self.pos) * self.moving[:, None]
         velocities = ramp.tolist()
         live, step, dt = self._live, self.space.step, self.sub_dt
+        inv_dt = 1.0 / dt  # unit mass: this force reaches the demanded velocity in one substep
         for v in velocities:
-            for i, set_velocity in live:
-                set_velocity(v[i])
+            # a force (not a velocity overwrite) keeps the contact solver's correction of the
+            # velocity, so bodies never push through or deep into what they touch
+            for i, get_velocity, set_force in live:
+                cur, want = get_velocity(), v[i]
+                set_force(((want[0] - cur.x) * inv_dt, (want[1] - cur.y) * inv_dt))
             step(dt)
         start = self.auv_pos
         state = np.array([read() for read in self._readers])
@@ -210,7 +216,7 @@ class World:
         self.moving[k] = False
         self.thrust[k] = 0.0
         self.vel[k] = 0.0
-        self._live = [(i, f) for i, f in enumerate(self._setters) if self.moving[i]]
+        self._live = [(i, *c) for i, c in enumerate(self._controls) if self.moving[i]]
 
     # geometry for sensing -----------------------------------------------
     def obstacle_circles(self) -> np.ndarray:
