@@ -48,7 +48,9 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     `action_type="continuous"`: `Box(-1, 1, (2,), float32)`, the desired
     velocity as a fraction of the team's max speed. Each component is clipped to
     [-1, 1] (infinities included) and a vector longer than 1 is scaled to unit
-    length. NaN, a wrong shape, or a missing or unknown agent raise `ValueError`.
+    length. NaN, a wrong shape, a missing active agent or a name that is not
+    an agent raise `ValueError`; actions for agents already done (broken AUVs,
+    caught targets) are ignored, so `env.step(policy.act(observations))` works.
     `action_type="discrete"`: `Discrete(9)`, headings 0, 45, ..., 315 degrees
     counter-clockwise from +x at full speed, and 8 = stop.
     The body reaches the demanded velocity within `accel_time` (default one
@@ -215,7 +217,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if not self.agents:
             raise RuntimeError("the episode has ended: call reset()")
         cfg, w = self.config, self.world
-        self._check_keys(actions)
+        actions = self._active_actions(actions, self.agents, self.possible_agents)
         if self.targets_learn:  # validated before the pursuer policy runs, so a rejected call changes nothing
             target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
         auv_cmd = (self._commands(actions, self.auv_names, cfg.auv_speed) if self.pursuers_learn
@@ -317,16 +319,21 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         }
 
     # actions ----------------------------------------------------------------
-    def _check_keys(self, actions: dict, expected: list[str] | None = None) -> None:
-        expected = self.agents if expected is None else expected
+    def _active_actions(self, actions: dict, expected: list[str], known: list[str]) -> dict:
+        """`actions` restricted to the `expected` agents. Actions for agents of `known`
+        that are done (broken AUVs, caught targets) are ignored; any other extra
+        name, or a missing expected agent, raises `ValueError`."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
-        unknown = [a for a in actions if a not in expected]
+        if len(actions) == len(expected) and all(a in actions for a in expected):
+            return actions
+        unknown = [a for a in actions if a not in expected and a not in known]
         if unknown:
-            raise ValueError(f"actions for unknown or inactive agent(s) {unknown}; active agents: {expected}")
+            raise ValueError(f"actions for unknown agent(s) {unknown}; active agents: {expected}")
         missing = [a for a in expected if a not in actions]
         if missing:
             raise ValueError(f"missing actions for active agent(s) {missing}")
+        return {a: actions[a] for a in expected}
 
     def _commands(self, actions: dict, names: list[str], speed: float) -> np.ndarray:
         """Desired velocities (m/s) of a team from its agents' actions (absent agents: 0)."""
@@ -371,7 +378,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         working = [n for i, n in enumerate(self.auv_names) if self.world.auv_working[i]]
         acts = self.pursuer_policy.act({n: self._pursuer_obs_all[self.auv_names.index(n)] for n in working})
         try:
-            self._check_keys(acts, working)
+            acts = self._active_actions(acts, working, self.auv_names)
         except ValueError as e:
             raise ValueError(f"pursuer_policy returned bad actions: {e}") from None
         return self._commands(acts, self.auv_names, cfg.auv_speed)
