@@ -26,7 +26,8 @@ ENV_ID = "auv_hunt_v0"
 raw_env = AUVHuntEnv
 
 
-def parallel_env(scenario: str | HuntConfig = "comparison", render_mode: str | None = None, **overrides: Any) -> AUVHuntEnv:
+def parallel_env(scenario: str | HuntConfig = "comparison", render_mode: str | None = None,
+                 **overrides: Any) -> AUVHuntEnv:
     """The parallel environment (`scenario` name or `HuntConfig`, `HuntConfig` overrides)."""
     return AUVHuntEnv(scenario, render_mode=render_mode, **overrides)
 

@@ -223,13 +223,16 @@ def _validate(c: HuntConfig) -> None:
         isinstance(n, (tuple, list)) and len(n) == 2 and all(_is_int(k) and 0 <= k <= 64 for k in n)
         and n[0] <= n[1]
     ):
-        raise ValueError(f"n_obstacles must be an integer in [0, 64] or a pair (lo, hi) with 0 <= lo <= hi <= 64, got {n!r}")
+        raise ValueError(
+            f"n_obstacles must be an integer in [0, 64] or a pair (lo, hi) with 0 <= lo <= hi <= 64, got {n!r}")
     _real("area_size", c.area_size, 10.0, 2000.0)
     _real("auv_radius", c.auv_radius, 0.05, 5.0)
     _real("target_radius", c.target_radius, 0.05, 5.0)
     s = c.obstacle_size
-    if not (isinstance(s, (tuple, list)) and len(s) == 2 and all(_is_real(k) for k in s) and 0 < s[0] <= s[1] <= c.area_size / 2):
-        raise ValueError(f"obstacle_size must be a pair (lo, hi) with 0 < lo <= hi <= area_size/2 = {c.area_size / 2}, got {s!r}")
+    if not (isinstance(s, (tuple, list)) and len(s) == 2 and all(_is_real(k) for k in s)
+            and 0 < s[0] <= s[1] <= c.area_size / 2):
+        raise ValueError(
+            f"obstacle_size must be a pair (lo, hi) with 0 < lo <= hi <= area_size/2 = {c.area_size / 2}, got {s!r}")
     _real("obstacle_gap", c.obstacle_gap, 0.0, c.area_size / 4)
     if c.obstacles is not None:
         if not isinstance(c.obstacles, (tuple, list)) or not all(isinstance(o, (Circle, Polygon)) for o in c.obstacles):
@@ -242,7 +245,8 @@ def _validate(c: HuntConfig) -> None:
                     and _convex_ccw(o.vertices)):
                 raise ValueError(f"obstacles: polygon {o.vertices!r} must have >= 3 finite (x, y) vertices, "
                                  "convex, counter-clockwise")
-    if not isinstance(c.dynamic_obstacles, (tuple, list)) or not all(isinstance(o, MovingCircle) for o in c.dynamic_obstacles):
+    dyn = c.dynamic_obstacles
+    if not isinstance(dyn, (tuple, list)) or not all(isinstance(o, MovingCircle) for o in dyn):
         raise ValueError(f"dynamic_obstacles must be a tuple of MovingCircle, got {c.dynamic_obstacles!r}")
     for o in c.dynamic_obstacles:
         _circle("dynamic_obstacles", o, c.area_size)

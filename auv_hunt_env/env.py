@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import functools
 import math
 from typing import Any
 
@@ -12,11 +11,11 @@ from gymnasium.utils import EzPickle, seeding
 from pettingzoo import ParallelEnv
 
 from .config import HuntConfig
+from .geometry import Sonar
 from .layout import Layout, make_layout
 from .observation import ObservationLayout
 from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
 from .scenarios import make_scenario
-from .geometry import Sonar
 from .sensing import ExploredMap, TeamKnowledge, ray_directions
 from .targets import TargetBehaviour
 from .world import World
@@ -107,8 +106,12 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                  pursuer_policy: Any = None, **overrides: Any):
         EzPickle.__init__(self, scenario, render_mode, pursuer_policy, **overrides)
         if render_mode not in (None, *self.metadata["render_modes"]):
-            raise ValueError(f"render_mode must be one of {[None, *self.metadata['render_modes']]}, got {render_mode!r}")
-        cfg = scenario.replace(**overrides) if isinstance(scenario, HuntConfig) else make_scenario(scenario, **overrides)
+            modes = [None, *self.metadata["render_modes"]]
+            raise ValueError(f"render_mode must be one of {modes}, got {render_mode!r}")
+        if isinstance(scenario, HuntConfig):
+            cfg = scenario.replace(**overrides)
+        else:
+            cfg = make_scenario(scenario, **overrides)
         if cfg.learners == "targets":
             if pursuer_policy is None or not all(callable(getattr(pursuer_policy, m, None)) for m in ("reset", "act")):
                 raise ValueError(
@@ -133,7 +136,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         else:
             self._act_space = spaces.Discrete(len(DISCRETE_HEADINGS))
         self._ray_dirs = ray_directions(cfg.n_rays)
-        self._index = {**{n: i for i, n in enumerate(self.auv_names)}, **{n: j for j, n in enumerate(self.target_names)}}
+        self._index = {n: i for i, n in enumerate(self.auv_names)} | {n: j for j, n in enumerate(self.target_names)}
+        self._possible = set(self.possible_agents)
         self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
         self._zeros_a = np.zeros(cfg.n_auvs)
         self._others = np.array([[j for j in range(cfg.n_auvs) if j != i] for i in range(cfg.n_auvs)],
@@ -147,15 +151,16 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     def _team(self, agent: str) -> str:
         return "pursuers" if agent.startswith("auv_") else "targets"
 
-    @functools.cache
     def observation_space(self, agent: str) -> spaces.Box:
-        if agent not in self.possible_agents:
+        """The same Box object on every call (one per team; a dict, not functools.cache,
+        so the env can be garbage-collected)."""
+        if agent not in self._possible:
             raise ValueError(f"agent {agent!r} is not one of {self.possible_agents}")
         return self._obs_space[self._team(agent)]
 
-    @functools.cache
     def action_space(self, agent: str) -> spaces.Space:
-        if agent not in self.possible_agents:
+        """The same space object on every call."""
+        if agent not in self._possible:
             raise ValueError(f"agent {agent!r} is not one of {self.possible_agents}")
         return self._act_space
 

@@ -7,7 +7,8 @@ figures (which give no coordinates); 3.4's scenarios draw everything per seed.
 
 from __future__ import annotations
 
-from typing import Any, Callable
+from collections.abc import Callable
+from typing import Any
 
 from .config import Circle, HuntConfig, MovingCircle, Polygon
 

@@ -55,22 +55,29 @@ class TargetBehaviour:
             self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
         self.step_count += 1
         # walls and obstacles seen by the sonar push back (inverse distance inside REPULSION_RANGE)
-        push = np.clip(1.0 / np.maximum(rays, 1e-3) - 1.0 / REPULSION_RANGE, 0.0, None)  # (T, R)
-        repulsion = -(REPULSION_GAIN * 4.0 / len(ray_dirs)) * (push @ ray_dirs)
-        sensed = (d2 <= self.range2) & working[None, :]
+        near = rays < REPULSION_RANGE  # (T, R)
+        repelled = near.any(axis=1)
+        if repelled.any():
+            push = np.where(near, 1.0 / np.maximum(rays, 1e-3) - 1.0 / REPULSION_RANGE, 0.0)
+            repulsion = -(REPULSION_GAIN * 4.0 / len(ray_dirs)) * (push @ ray_dirs)
+        else:
+            repulsion = 0.0
+        sensed = (d2 <= self.range2) & working
         fleeing = sensed.any(axis=1)
+        wander = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
         if fleeing.any():
             flee = _unit((rel * (sensed / np.maximum(d2, 1e-9))[..., None]).sum(axis=1))
             for j in np.flatnonzero(sensed.sum(axis=1) >= 2):
                 r = -rel[j, sensed[j]]  # target -> AUV
                 b = widest_gap_bisector(np.arctan2(r[:, 1], r[:, 0]))
                 flee[j] = _unit(0.5 * flee[j] + 0.5 * np.array([math.cos(b), math.sin(b)]))
+            direction = np.where(fleeing[:, None], flee, wander)
+            speed = np.where(fleeing, cfg.target_speed, self.speed)
         else:
-            flee = 0.0
-        wander = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
-        direction = _unit(np.where(fleeing[:, None], flee, wander) + repulsion)
-        # a wandering target turns away from what repels it instead of pushing into it
-        turned = (~fleeing) & push.any(axis=1)
-        self.heading = np.where(turned, np.arctan2(direction[:, 1], direction[:, 0]), self.heading)
-        speed = np.where(fleeing, cfg.target_speed, self.speed)
+            direction, speed = wander, self.speed
+        if repelled.any():
+            direction = _unit(direction + repulsion)
+            # a wandering target turns away from what repels it instead of pushing into it
+            turned = ~fleeing & repelled
+            self.heading = np.where(turned, np.arctan2(direction[:, 1], direction[:, 0]), self.heading)
         return direction * speed[:, None]
