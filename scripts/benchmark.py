@@ -1,0 +1,21 @@
+#!/usr/bin/env python
+"""Paired benchmark of the hunting policies (paper Section 3.4, Table 1 and Fig. 8).
+
+    python scripts/benchmark.py                      # comparison, ipf,pf,pso, 50 episodes, seed 0
+    python scripts/benchmark.py --scenario pso_comparison --policies ipf,pso --batches 10
+    python scripts/benchmark.py --policies ipf,ppo:models/ppo.zip --episodes 20 --out results/ppo
+    python scripts/benchmark.py --resume             # continue an interrupted run in results/
+
+Writes OUT/results.json, OUT/table.md, OUT/metrics.png, OUT/success_per_batch.png,
+OUT/trajectories.png and the episode log OUT/partial.jsonl. Logic: baselines/evaluation.py.
+"""
+
+import sys
+
+from baselines.evaluation import main
+
+if __name__ == "__main__":
+    try:
+        main(sys.argv[1:])
+    except ValueError as e:
+        sys.exit(f"benchmark.py: error: {e}")

@@ -1,0 +1,263 @@
+"""The benchmark (scripts/benchmark.py -> baselines.evaluation) and the episode figures."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+from scipy.stats import wilcoxon
+
+from baselines import atomic, evaluation
+from baselines.evaluation import EPISODE_KEYS, batch_success, main, summarize, wilcoxon_table
+
+ROOT = Path(__file__).resolve().parents[1]
+TINY = ["--scenario", "one_target", "--policies", "random,zero", "--max-cycles", "30", "--quiet"]
+
+
+def _run(tmp: Path, *extra: str) -> dict:
+    main([*TINY, "--out", str(tmp), *extra])
+    return json.loads((tmp / "results.json").read_text())
+
+
+def _strip(results: dict) -> dict:
+    """The parts of results.json that must not depend on how the run was executed."""
+    return {k: v for k, v in results.items() if k != "timing"}
+
+
+def test_schema_pairing_and_files(tmp_path):
+    res = _run(tmp_path, "--episodes", "2", "--workers", "1", "--seed", "5")
+    assert {"scenario", "episodes", "seed", "policies"} <= set(res)
+    assert (res["scenario"], res["episodes"], res["seed"]) == ("one_target", 2, 5)
+    assert list(res["policies"]) == ["random", "zero"]
+    for entry in res["policies"].values():
+        assert set(entry) >= {"success_rate", "path_length_m", "hunting_time_s", "n_success", "episodes"}
+        assert set(entry["path_length_m"]) == {"mean", "std"} and set(entry["hunting_time_s"]) == {"mean", "std"}
+        assert [e["seed"] for e in entry["episodes"]] == [5, 6]  # paired: the same seeds for every policy
+        for e in entry["episodes"]:
+            assert tuple(e) == EPISODE_KEYS
+            assert e["steps"] == 30 and e["hunting_time_s"] == pytest.approx(15.0)  # timeout at max_cycles
+        assert entry["n_success"] == 0 and entry["success_rate"] == 0.0
+        assert entry["path_length_m"] == {"mean": None, "std": None}
+    assert all(e["path_length_m"] == 0.0 for e in res["policies"]["zero"]["episodes"])
+    assert all(e["path_length_m"] > 0.0 for e in res["policies"]["random"]["episodes"])
+    timing = res["timing"]["per_policy"]
+    assert set(timing) == {"random", "zero"} and all(t["env_us_per_step"] > 0 for t in timing.values())
+    for name in ("metrics.png", "success_per_batch.png", "trajectories.png"):
+        assert (tmp_path / name).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    table = (tmp_path / "table.md").read_text()
+    assert "| random |" in table and "| zero |" in table
+    assert not [p for p in os.listdir(tmp_path) if p.endswith(".tmp")]  # atomic writes left no temp files
+    lines = atomic.read_jsonl(tmp_path / "partial.jsonl")
+    assert "header" in lines[0] and len(lines) == 1 + 4
+
+
+def test_pool_matches_in_process_and_is_deterministic(tmp_path):
+    one = _run(tmp_path / "w1", "--episodes", "2", "--workers", "1", "--no-figures")
+    two = _run(tmp_path / "w2", "--episodes", "2", "--workers", "2", "--no-figures")
+    assert _strip(one) == _strip(two)
+    assert two["timing"]["workers"] == 2
+
+
+def test_batches_split_seeds(tmp_path):
+    res = _run(tmp_path, "--episodes", "2", "--batches", "2", "--workers", "1", "--no-figures")
+    assert res["episodes"] == 4
+    assert [e["seed"] for e in res["policies"]["zero"]["episodes"]] == [0, 1, 2, 3]
+    assert res["batches"]["count"] == 2 and res["batches"]["size"] == 2
+    assert res["batches"]["success_rate"]["zero"] == [0.0, 0.0]
+
+
+def test_resume_skips_finished_episodes(tmp_path, monkeypatch):
+    _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures")
+    calls = []
+    real = evaluation.run_episode
+
+    def counting(job):
+        calls.append((job[0].label, job[1]))
+        return real(job)
+
+    monkeypatch.setattr(evaluation, "run_episode", counting)
+    again = _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures", "--resume")
+    assert calls == []
+    more = _run(tmp_path, "--episodes", "3", "--workers", "1", "--no-figures", "--resume")
+    assert sorted(calls) == [("random", 2), ("zero", 2)]
+    assert more["policies"]["zero"]["episodes"][:2] == again["policies"]["zero"]["episodes"]
+    assert more["timing"]["episodes_resumed"] == 4 and more["timing"]["episodes_run"] == 2
+
+
+def test_resume_with_figures_reuses_the_saved_figure_episode(tmp_path, monkeypatch):
+    _run(tmp_path, "--episodes", "1", "--workers", "1")
+    assert sorted(os.listdir(tmp_path / "traces")) == ["random.pkl", "zero.pkl"]
+    (tmp_path / "trajectories.png").unlink()
+    calls = []
+    monkeypatch.setattr(evaluation, "run_episode", lambda job: calls.append(job))
+    _run(tmp_path, "--episodes", "1", "--workers", "1", "--resume")
+    assert calls == [] and (tmp_path / "trajectories.png").stat().st_size > 0
+
+
+def test_resume_ignores_torn_last_line(tmp_path):
+    first = _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures")
+    path = tmp_path / "partial.jsonl"
+    lines = path.read_text().splitlines(keepends=True)
+    path.write_text("".join(lines[:-1]) + lines[-1][: len(lines[-1]) // 2])  # killed mid-write
+    again = _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures", "--resume")
+    assert _strip(again) == _strip(first)
+    assert len(atomic.read_jsonl(path)) == 1 + 4
+
+
+def test_killed_run_resumes_to_same_results(tmp_path):
+    args = ["--scenario", "one_target", "--policies", "random", "--max-cycles", "300", "--episodes", "8",
+            "--workers", "1", "--quiet", "--no-figures"]
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen([sys.executable, str(ROOT / "scripts" / "benchmark.py"), *args, "--out", str(killed)],
+                            cwd=ROOT, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 60
+        while len(atomic.read_jsonl(killed / "partial.jsonl")) < 3 and time.monotonic() < deadline:
+            assert proc.poll() is None, "benchmark ended before it could be killed"
+            time.sleep(0.05)
+        assert proc.poll() is None, "benchmark finished before the kill"
+        os.kill(proc.pid, signal.SIGKILL)
+    finally:
+        proc.wait()
+    recorded = len(atomic.read_jsonl(killed / "partial.jsonl")) - 1
+    assert 2 <= recorded < 8 and not (killed / "results.json").exists()
+    resumed = main([*args, "--out", str(killed), "--resume"])
+    assert resumed["timing"]["episodes_resumed"] == recorded
+    full = main([*args, "--out", str(tmp_path / "full")])
+    assert _strip(json.loads((killed / "results.json").read_text())) == _strip(
+        json.loads((tmp_path / "full" / "results.json").read_text()))
+    assert _strip(resumed) == _strip(full)
+
+
+def test_resume_refuses_other_settings(tmp_path):
+    _run(tmp_path, "--episodes", "1", "--workers", "1", "--no-figures")
+    with pytest.raises(ValueError, match="--resume"):
+        main([*TINY[:-3], "--max-cycles", "31", "--quiet", "--episodes", "1", "--workers", "1", "--no-figures",
+              "--out", str(tmp_path), "--resume"])
+
+
+@pytest.mark.parametrize("extra, option", [
+    (["--policies", "nosuchpolicy"], "--policies"),
+    (["--policies", "random,random"], "--policies"),
+    (["--policies", ","], "--policies"),
+    (["--scenario", "nosuch"], "--scenario"),
+    (["--episodes", "0"], "--episodes"),
+    (["--batches", "0"], "--batches"),
+    (["--workers", "0"], "--workers"),
+    (["--seed", "-1"], "--seed"),
+    (["--max-cycles", "0"], "--max-cycles"),
+    (["--set", "no_such_field=3"], "no_such_field"),
+    (["--set", "capture_radius"], "--set"),
+])
+def test_bad_arguments_raise_before_work(tmp_path, extra, option):
+    out = tmp_path / "never"
+    with pytest.raises(ValueError, match=option):
+        main([*TINY, "--episodes", "1", "--out", str(out), *extra])
+    assert not out.exists()
+
+
+def _rec(seed, success, path, t):
+    return {"seed": seed, "success": success, "path_length_m": path, "hunting_time_s": t, "steps": int(t * 2),
+            "collisions": 0, "captures": int(success), "act_us": 1.0, "env_us": 2.0}
+
+
+def test_summary_statistics_exact():
+    recs = [_rec(2, True, 30.0, 300.0), _rec(0, True, 10.0, 100.0), _rec(1, True, 20.0, 200.0),
+            _rec(3, False, 99.0, 2000.0)]
+    s = summarize(recs)
+    assert s["success_rate"] == 0.75 and s["n_success"] == 3
+    assert s["path_length_m"] == {"mean": 20.0, "std": 10.0}  # sample std (ddof=1)
+    assert s["hunting_time_s"] == {"mean": 200.0, "std": 100.0}
+    assert [e["seed"] for e in s["episodes"]] == [0, 1, 2, 3]
+    assert summarize([_rec(0, True, 5.0, 7.0)])["path_length_m"] == {"mean": 5.0, "std": 0.0}
+
+
+def test_wilcoxon_pairs_only_common_successes():
+    ipf = [_rec(s, s != 5, 100.0 + s, 500.0 + 3 * s) for s in range(8)]
+    pf = [_rec(s, s != 6, 120.0 + 2 * s, 600.0 + s) for s in range(8)]
+    w = wilcoxon_table({"ipf": ipf, "pf": pf}, "ipf")
+    assert w["reference"] == "ipf"
+    both = [s for s in range(8) if s not in (5, 6)]
+    entry = w["vs"]["pf"]
+    assert entry["n_pairs"] == len(both)
+    d_path = [(100.0 + s) - (120.0 + 2 * s) for s in both]
+    d_time = [(500.0 + 3 * s) - (600.0 + s) for s in both]
+    assert entry["path_length_m"]["p"] == pytest.approx(wilcoxon(d_path).pvalue)
+    assert entry["hunting_time_s"]["p"] == pytest.approx(wilcoxon(d_time).pvalue)
+    assert entry["path_length_m"]["median_diff"] == pytest.approx(float(np.median(d_path)))
+    same = wilcoxon_table({"ipf": ipf, "copy": ipf}, "ipf")["vs"]["copy"]
+    assert same["path_length_m"]["p"] is None  # all differences zero: no test
+
+
+def test_batch_success_exact():
+    recs = [_rec(10 + k, k in (0, 1, 3), 1.0, 1.0) for k in range(6)]
+    assert batch_success(recs, seed=10, episodes=3, batches=2) == pytest.approx([2 / 3, 1 / 3])
+
+
+def test_table_has_paper_numbers_and_ratios():
+    recs = {"ipf": [_rec(s, True, 850.0 + s, 680.0 + s) for s in range(3)],
+            "pf": [_rec(s, True, 1000.0 + s, 800.0 + s) for s in range(3)]}
+    pol = {k: summarize(v) for k, v in recs.items()}
+    results = {"scenario": "comparison", "episodes": 3, "seed": 0, "policies": pol,
+               "wilcoxon": wilcoxon_table(recs, "ipf"), "ratios": evaluation._ratios(pol)}
+    table = evaluation.format_table(results)
+    assert "845.3 ± 52.1" in table and "807.6 ± 57.3" in table
+    assert results["ratios"]["path_length_m"] == pytest.approx(851.0 / 1001.0)
+    assert f"{851.0 / 1001.0:.3f} | {845.3 / 992.7:.3f}" in table
+    other = evaluation.format_table({**results, "scenario": "pso_comparison"})
+    assert "845.3" not in other and "80-100% per batch" not in other  # Table 1 belongs to `comparison` only
+    assert "mostly 100% per batch" in other
+
+
+def test_atomic_write_replaces_whole_file(tmp_path):
+    p = tmp_path / "sub" / "x.json"
+    atomic.write_json(p, {"a": 1})
+    atomic.write_json(p, {"b": 2})
+    assert json.loads(p.read_text()) == {"b": 2}
+    assert os.listdir(p.parent) == ["x.json"]
+    with pytest.raises(ValueError):
+        atomic.write_json(p, {"nan": float("nan")})  # NaN is not JSON: refused, old file intact
+    assert json.loads(p.read_text()) == {"b": 2} and os.listdir(p.parent) == ["x.json"]
+
+
+def test_render_episode_stages_and_gif(tmp_path):
+    sys.path.insert(0, str(ROOT / "scripts"))
+    try:
+        import render_episode
+    finally:
+        sys.path.pop(0)
+    png, gif = tmp_path / "ep.png", tmp_path / "ep.gif"
+    ep = render_episode.main(["--scenario", "breakdown", "--policy", "random", "--seed", "1", "--max-cycles", "100",
+                              "--out", str(png), "--gif", str(gif), "--every", "25", "--size", "96"])
+    # initial, R3 breaks down (30 s), R6 breaks down (40 s), final
+    assert [c for c, _ in ep["stages"]] == ["initial state", "R3 breaks down", "R6 breaks down",
+                                            "final trajectories (not caught)"]
+    assert [s["time"] for _, s in ep["stages"]] == pytest.approx([0.0, 30.0, 40.0, 50.0])
+    assert png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    from PIL import Image
+
+    with Image.open(gif) as im:
+        assert im.n_frames == len(ep["frames"]) == 5 and max(im.size) <= 96
+    with pytest.raises(ValueError, match="--scenario"):
+        render_episode.main(["--scenario", "nosuch", "--out", str(png)])
+
+
+def test_episodes_are_paired_same_layout_and_starts():
+    evaluation._init_worker("comparison", {"max_cycles": 3})
+    a = evaluation.run_episode((evaluation.PolicySpec("random", None, "random"), 7, True))
+    b = evaluation.run_episode((evaluation.PolicySpec("zero", None, "zero"), 7, True))
+    c = evaluation.run_episode((evaluation.PolicySpec("zero", None, "zero"), 8, True))
+    sa, sb, sc = a["snapshot"], b["snapshot"], c["snapshot"]
+    np.testing.assert_array_equal(sa["trails"][0], sb["trails"][0])  # same starts for both policies
+    np.testing.assert_array_equal(sa["circles"], sb["circles"])
+    assert len(sa["polygons"]) == len(sb["polygons"])
+    assert all(np.array_equal(p, q) for p, q in zip(sa["polygons"], sb["polygons"], strict=True))
+    assert not np.array_equal(sa["trails"][0], sc["trails"][0])  # another seed, another deployment
+    assert a["record"]["seed"] == 7 and a["record"]["steps"] == 3
