@@ -233,8 +233,9 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         contacts_set = w.step(auv_cmd, target_cmd)
         self.steps += 1
         t = w.time
-        contacts = np.zeros(cfg.n_auvs)
+        contacts = self._zeros_a
         if contacts_set:
+            contacts = np.zeros(cfg.n_auvs)
             contacts[list(contacts_set)] = 1.0
             self.n_collisions += len(contacts_set)
         broken_now = None
@@ -245,7 +246,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 self.events.append((t, "breakdown", int(i)))
             self.n_breakdowns += int(broken_now.sum())
         self._sense()
-        new_cells = self.explored.mark(w.auv_pos[w.auv_working])
+        new_cells = self.explored.mark(w.auv_pos if self.n_breakdowns == 0 else w.auv_pos[w.auv_working])
         new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t)
         if new_found.any():
             self.events += [(t, "found", int(j)) for j in np.flatnonzero(new_found)]

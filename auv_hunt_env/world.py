@@ -221,7 +221,9 @@ class World:
     # geometry for sensing -----------------------------------------------
     def obstacle_circles(self) -> np.ndarray:
         """(C, 3) every circular obstacle now: static, moving, broken AUVs."""
-        parts = [self.layout.circles, self.dyn_state[:, :3]]
+        parts = [self.layout.circles]
+        if len(self.dyn_state):
+            parts.append(self.dyn_state[:, :3])
         broken = ~self.auv_working
         if broken.any():
             r = np.full((int(broken.sum()), 1), self.cfg.auv_radius)
