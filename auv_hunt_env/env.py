@@ -86,7 +86,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     obstacle; so is a caught target when targets are agents. Truncated for all
     after `max_cycles` steps. At the end every agent's `infos` holds
     `episode`: success, hunting_time_s, steps, total_path_length_m,
-    collisions, captures, breakdowns, coverage.
+    collisions, captures, breakdowns, coverage, and the agent's return `r`
+    and length `l` as Stable-Baselines3's Monitor reports them.
 
     ## Arguments
     `scenario`: a name of `auv_hunt_env.SCENARIOS` or a `HuntConfig`;
@@ -196,6 +197,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
         self.agents = self.possible_agents[:]
+        self._returns = dict.fromkeys(self.agents, 0.0)
         self._pursuer_obs_all = self._pursuer_observations()
         if self.pursuer_policy is not None and not self.pursuers_learn:
             self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
@@ -296,10 +298,13 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                     terms[name] = end_all or caught[j]
                     truncs[name] = timeout
                     infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
+        returns = self._returns
+        for name, r in rewards.items():
+            returns[name] += r
         if end_all or timeout:
             stats = self.episode_stats(success)
-            for name in infos:
-                infos[name]["episode"] = stats
+            for name in infos:  # "r" (own return) and "l" (steps) as Stable-Baselines3's Monitor reports them
+                infos[name]["episode"] = {**stats, "r": returns[name], "l": self.steps}
         if end_all or timeout:
             self.agents = []
         elif n_caught or broken_now is not None:
@@ -454,7 +459,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.config.reward_approach == 0:
             return self._zeros_a
         near = self._nearest_known_target_distance()
-        gain = np.nan_to_num(self._near_target - near, nan=0.0, posinf=0.0, neginf=0.0)
+        known = np.isfinite(near) & np.isfinite(self._near_target)  # inf until a target is known
+        gain = np.where(known, self._near_target - np.where(known, near, 0.0), 0.0)
         self._near_target = near
         return gain
 

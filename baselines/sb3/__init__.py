@@ -1,0 +1,40 @@
+"""Stable-Baselines3 agents for both teams: vector-env adapter, learned team policy, training helpers.
+
+    from baselines.sb3 import make_vec_env, LearnedPolicy
+    venv = make_vec_env("comparison", team="pursuers", n_envs=4, seed=0)
+    model = PPO("MlpPolicy", venv, seed=0).learn(10_000)
+"""
+
+from __future__ import annotations
+
+from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
+from .policy import ALGOS, ChasePolicy, LearnedPolicy, RandomPolicy, evaluate, load_model, model_paths
+from .vec_env import TEAMS, HuntVecEnv, make_vec_env
+
+__all__ = [
+    "make_vec_env", "HuntVecEnv", "TEAMS", "LearnedPolicy", "RandomPolicy", "ChasePolicy", "evaluate",
+    "load_model", "model_paths", "ALGOS", "HuntStatsCallback", "TqdmCallback", "EvalCheckpointCallback",
+]
+
+
+def _factory(algo: str | None):
+    def make(config=None, path: str | None = None, deterministic: bool = True) -> LearnedPolicy:
+        """A saved SB3 model as a team policy (`config` is accepted for the registry and not needed)."""
+        if path is None:
+            raise ValueError(f"path: {algo or 'sb3'} policy needs path='models/NAME.zip'")
+        return LearnedPolicy.load(path, algo=algo, deterministic=deterministic)
+
+    return make
+
+
+def _register() -> None:
+    """Make `baselines.make("sb3"|"ppo"|"sac"|"a2c", config, path=...)` load a model."""
+    import baselines
+
+    register = getattr(baselines, "register", None)
+    if register is not None:
+        for name in ("sb3", *ALGOS):
+            register(name, _factory(None if name == "sb3" else name))
+
+
+_register()

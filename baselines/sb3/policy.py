@@ -1,0 +1,168 @@
+"""Team policies around SB3 models (plus a random and a stand-in scripted team) and episode evaluation."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+import auv_hunt_env
+
+__all__ = ["LearnedPolicy", "RandomPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
+
+ALGOS = ("ppo", "sac", "a2c")
+
+
+def _algo_class(algo: str):
+    import stable_baselines3 as sb3
+
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
+    return {"ppo": sb3.PPO, "sac": sb3.SAC, "a2c": sb3.A2C}[algo]
+
+
+def model_paths(path: str | Path) -> tuple[Path, Path]:
+    """(model .zip, config .json) for `models/NAME` or `models/NAME.zip`."""
+    p = Path(path)
+    stem = p.with_suffix("") if p.suffix == ".zip" else p
+    return stem.with_name(stem.name + ".zip"), stem.with_name(stem.name + ".json")
+
+
+def load_model(path: str | Path, algo: str | None = None, device: str = "cpu"):
+    """Load an SB3 model; `algo` from the argument, the config json beside it, or tried in turn."""
+    zip_path, json_path = model_paths(path)
+    if not zip_path.exists():
+        raise ValueError(f"path: no model file {zip_path}")
+    if algo is None and json_path.exists():
+        algo = json.loads(json_path.read_text()).get("train", {}).get("algo")
+    for name in [algo] if algo else list(ALGOS):
+        try:
+            return _algo_class(name).load(zip_path, device=device)
+        except (ValueError, KeyError, RuntimeError, AttributeError):
+            if algo:
+                raise
+    raise ValueError(f"path: {zip_path} is not a PPO, SAC or A2C model")
+
+
+class LearnedPolicy:
+    """A trained SB3 model as a team policy: `act({name: obs}) -> {name: action}` (shared weights)."""
+
+    def __init__(self, model: Any, deterministic: bool = True):
+        self.model = model
+        self.deterministic = deterministic
+        self.obs_shape = tuple(model.observation_space.shape)
+
+    @classmethod
+    def load(cls, path: str | Path, algo: str | None = None, deterministic: bool = True, **_: Any) -> LearnedPolicy:
+        """Load `models/NAME(.zip)`; extra keyword arguments (e.g. `config`) are accepted and ignored."""
+        return cls(load_model(path, algo), deterministic)
+
+    def reset(self, seed: int | None = None) -> None:
+        """Stateless: nothing to reset (the model acts deterministically by default)."""
+
+    def act(self, observations: dict) -> dict:
+        if not observations:
+            return {}
+        names = list(observations)
+        batch = np.stack([np.asarray(observations[n], np.float32) for n in names])
+        if batch.shape[1:] != self.obs_shape:
+            raise ValueError(f"observations: model expects shape {self.obs_shape} per agent (trained on another "
+                             f"team or scenario size), got {batch.shape[1:]}")
+        act, _ = self.model.predict(batch, deterministic=self.deterministic)
+        return {n: act[i] for i, n in enumerate(names)}
+
+
+class RandomPolicy:
+    """Uniform random actions for every agent (continuous Box(-1, 1, (2,)) or Discrete(9))."""
+
+    def __init__(self, action_type: str = "continuous"):
+        self.discrete = action_type == "discrete"
+        self.rng = np.random.default_rng()
+
+    def reset(self, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def act(self, observations: dict) -> dict:
+        if self.discrete:
+            return {n: int(self.rng.integers(9)) for n in observations}
+        return {n: self.rng.uniform(-1.0, 1.0, 2) for n in observations}
+
+
+class ChasePolicy:
+    """Stand-in scripted pursuers: AUV i heads for a point `capture_radius * 0.6` from the nearest known free
+    target at bearing 2*pi*i/n (so they spread around it); before any target is found each sweeps toward its own
+    random waypoint. Sonar repulsion keeps it off obstacles. Used only when `baselines.make('ipf')` is missing."""
+
+    def __init__(self, config=None):
+        self.cfg = config or auv_hunt_env.HuntConfig()
+        self.lay = auv_hunt_env.ObservationLayout("pursuers", self.cfg)
+        self.rng = np.random.default_rng()
+        self.way: dict[str, np.ndarray] = {}
+        rays = 2 * np.pi * np.arange(self.cfg.n_rays) / self.cfg.n_rays
+        self.dirs = np.stack([np.cos(rays), np.sin(rays)], 1)
+
+    def reset(self, seed: int | None = None) -> None:
+        self.rng = np.random.default_rng(seed)
+        self.way = {}
+
+    def act(self, observations: dict) -> dict:
+        if not observations:
+            return {}
+        cfg, names = self.cfg, list(observations)
+        idx = np.array([int(n.split("_")[1]) for n in names])
+        ph = self.lay.physical(np.stack([np.asarray(observations[n]) for n in names]))
+        pos, t = ph["position"], ph["targets"]
+        free = (t["found"] > 0.5) & (t["caught"] < 0.5)  # (N, T)
+        d2 = np.where(free, t["dx"] ** 2 + t["dy"] ** 2, np.inf)
+        j = d2.argmin(axis=1)
+        rows = np.arange(len(names))
+        ang = 2 * np.pi * idx / cfg.n_auvs
+        chase = np.stack([t["dx"][rows, j], t["dy"][rows, j]], 1) + cfg.capture_radius * 0.6 * np.stack(
+            [np.cos(ang), np.sin(ang)], 1)
+        for k, n in enumerate(names):  # waypoints while nothing is known
+            w = self.way.get(n)
+            if w is None or np.linalg.norm(w - pos[k]) < 3.0:
+                self.way[n] = self.rng.uniform(5.0, cfg.area_size - 5.0, 2)
+        way = np.stack([self.way[n] for n in names]) - pos
+        goal = np.where(free.any(axis=1)[:, None], chase, way)
+        v = goal / np.maximum(np.linalg.norm(goal, axis=1, keepdims=True), 1e-9)
+        near = np.clip((4.0 - ph["sonar"]) / 4.0, 0.0, 1.0)  # (N, R)
+        v = v - 1.5 * near @ self.dirs
+        v = v / np.maximum(np.linalg.norm(v, axis=1, keepdims=True), 1e-9)
+        return {n: v[k] for k, n in enumerate(names)}
+
+
+def evaluate(cfg, team: str, policy: Any, episodes: int = 20, seed: int = 1000, opponent: Any = None,
+             max_cycles: int | None = None) -> dict[str, float]:
+    """Run `episodes` episodes (seeds seed, seed+1, ...) with `policy` acting for `team`.
+
+    `team="pursuers"`: `policy` drives the AUVs against the built-in targets. `team="targets"`: `policy` drives the
+    targets against `opponent` pursuers. Returns the pursuers' success rate (capture rate), mean hunting time,
+    mean captures and mean collisions.
+    """
+    import copy
+
+    over = {"learners": team} | ({"max_cycles": max_cycles} if max_cycles else {})
+    cfg = cfg.replace(**over)
+    opp = copy.deepcopy(opponent) if team == "targets" else None
+    env = auv_hunt_env.parallel_env(cfg, pursuer_policy=opp)
+    stats = []
+    for e in range(episodes):
+        obs, _ = env.reset(seed=seed + e)
+        policy.reset(seed=seed + e)
+        ep = None
+        while env.agents:
+            obs, _, _, _, infos = env.step(policy.act(obs))
+            for inf in infos.values():
+                ep = inf.get("episode", ep)
+        stats.append(ep if ep is not None else env.episode_stats())
+    env.close()
+    return {
+        "success_rate": float(np.mean([s["success"] for s in stats])),
+        "hunting_time_s": float(np.mean([s["hunting_time_s"] for s in stats])),
+        "captures": float(np.mean([s["captures"] for s in stats])),
+        "collisions": float(np.mean([s["collisions"] for s in stats])),
+        "episodes": episodes,
+    }

@@ -1,0 +1,255 @@
+"""Training runs: named training scenarios, `--set key=value` overrides, and `train()` (checkpoints, curve).
+
+Files of a run `out=models/NAME`:
+  models/NAME.zip        the latest model (the checkpoint `--resume` continues from), written atomically
+  models/NAME.json       HuntConfig fields, the scenario + overrides, training arguments, eval history
+  models/NAME_curve.png  eval success rate vs timesteps
+  models/tb/NAME_*       TensorBoard logs (when tensorboard is installed)
+"""
+
+from __future__ import annotations
+
+import ast
+import dataclasses
+import io
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+import auv_hunt_env
+
+from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
+from .policy import ALGOS, ChasePolicy, LearnedPolicy, _algo_class, evaluate, model_paths
+from .vec_env import TEAMS, make_vec_env
+
+__all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "make_opponent", "train", "config_to_json",
+           "plot_curve"]
+
+_SMALL = dict(area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5, sensing_range=12.0, start_clearance=0.0,
+              target_speed=0.08, target_wander_speed=0.05, target_sensing_range=6.0, collision="penalty",
+              reward_approach=1.0, reward_collision=-0.5)
+
+# Training scenarios suited to learning from scratch: (env scenario, overrides). Documented in models/README.md.
+TRAIN_SCENARIOS: dict[str, tuple[str, dict[str, Any]]] = {
+    # 4 AUVs and 1 slow target (flees at 0.08 m/s once an AUV is within 6 m) placed at random in a 50 m empty
+    # area, AUVs sense 12 m, 200 s episodes; capture needs 3 AUVs within 8 m around the target (held 2 steps);
+    # contacts cost 0.5 instead of ending the episode; approach shaping 1 per metre.
+    "hunt_small": ("pso_comparison", dict(_SMALL, capture_count=3, capture_radius=8.0, capture_hold_steps=2)),
+    # hunt_small with the AUVs starting in the four corners (6 m in) and sensing 20 m: the target starts in the
+    # middle region (>= 20 m from every AUV) and the team closes in from all sides.
+    "hunt_corners": ("pso_comparison", dict(_SMALL, capture_count=3, capture_radius=8.0, capture_hold_steps=2,
+                                            sensing_range=20.0,
+                                            auv_starts=((6.0, 6.0), (44.0, 6.0), (44.0, 44.0), (6.0, 44.0)))),
+    # the same with the paper's capture rule (4 AUVs within 5 m, held 3 steps).
+    "hunt_small4": ("pso_comparison", dict(_SMALL)),
+    # the targets' ground: 4 AUVs, 1 target at random in a 50 m empty area, AUVs sense 10 m, targets 8 m at
+    # 0.10 m/s, 200 s episodes; capture: 3 AUVs within 6 m around the target, held 3 steps.
+    "evade_small": ("pso_comparison", dict(area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5,
+                                           sensing_range=10.0, start_clearance=0.0, target_speed=0.10,
+                                           target_wander_speed=0.05, target_sensing_range=8.0, collision="penalty",
+                                           capture_count=3, capture_radius=6.0)),
+}
+
+
+def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
+    """`["key=value", ...]` -> {key: value}; values are Python literals (numbers, tuples, strings)."""
+    fields = {f.name for f in dataclasses.fields(auv_hunt_env.HuntConfig)}
+    out: dict[str, Any] = {}
+    for p in pairs or []:
+        key, sep, raw = p.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ValueError(f"--set: expected key=value, got {p!r}")
+        if key == "learners":
+            raise ValueError("--set: learners is fixed by --team")
+        if key not in fields:
+            raise ValueError(f"--set: unknown HuntConfig field {key!r}; allowed: {', '.join(sorted(fields))}")
+        try:
+            out[key] = ast.literal_eval(raw.strip())
+        except (ValueError, SyntaxError):
+            out[key] = raw.strip()
+    return out
+
+
+def build_config(scenario: str, team: str, overrides: dict[str, Any] | None = None) -> auv_hunt_env.HuntConfig:
+    """The HuntConfig of an env scenario or a training scenario, plus validated overrides."""
+    if scenario in TRAIN_SCENARIOS:
+        base, over = TRAIN_SCENARIOS[scenario]
+        cfg = auv_hunt_env.make_scenario(base, **over)
+    elif scenario in auv_hunt_env.SCENARIOS:
+        cfg = auv_hunt_env.make_scenario(scenario)
+    else:
+        raise ValueError(f"scenario must be one of {sorted(auv_hunt_env.SCENARIOS) + sorted(TRAIN_SCENARIOS)}, "
+                         f"got {scenario!r}")
+    cfg = cfg.replace(**(overrides or {}), learners=team)
+    return dataclasses.replace(cfg, scenario=scenario)
+
+
+def make_opponent(name: str, cfg) -> tuple[Any, str]:
+    """A pursuer team policy `name` from `baselines.make` (or, for 'chase' / when missing, our stand-in)."""
+    if name != "chase":
+        try:
+            import baselines
+
+            return baselines.make(name, config=cfg), name
+        except (ImportError, AttributeError, KeyError, ValueError, NotImplementedError) as e:
+            if name not in ("ipf", "pf"):
+                raise ValueError(f"opponent: cannot make {name!r}: {e}") from None
+            print(f"[train] baselines.make({name!r}) unavailable ({e}); using the stand-in 'chase' pursuers")
+    return ChasePolicy(cfg), "chase"
+
+
+def config_to_json(cfg) -> dict[str, Any]:
+    return json.loads(json.dumps(dataclasses.asdict(cfg), default=list))
+
+
+def plot_curve(history: list[dict], path: Path, title: str) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from baselines.atomic import save_figure
+
+    fig, ax = plt.subplots(figsize=(6, 3.5))
+    ax.plot([h["timesteps"] for h in history], [h["success_rate"] for h in history], "o-")
+    ax.set_xlabel("timesteps (agent steps)")
+    ax.set_ylabel("eval success rate (pursuers)")
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(alpha=0.3)
+    ax.set_title(title, fontsize=9)
+    fig.tight_layout()
+    save_figure(fig, path, dpi=110)
+    plt.close(fig)
+
+
+def _save_model(model, path: Path) -> None:
+    from baselines.atomic import write_bytes
+
+    buf = io.BytesIO()
+    model.save(buf)
+    write_bytes(path, buf.getvalue())
+
+
+def _algo_kwargs(algo: str, n_slots: int) -> dict[str, Any]:
+    if algo == "ppo":
+        n_steps = max(64, 4096 // n_slots)
+        return dict(n_steps=n_steps, batch_size=512, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0)
+    if algo == "a2c":
+        return dict(n_steps=16, gamma=0.99)
+    return dict(buffer_size=200_000, learning_starts=2000, batch_size=256, train_freq=4, gradient_steps=1)
+
+
+def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: str, opponent: str | None = None,
+          n_envs: int = 4, eval_every: int = 50_000, eval_episodes: int = 20, resume: bool = False,
+          overrides: dict[str, Any] | None = None, vec_cls: str | None = None, progress: bool = True,
+          verbose: int = 0) -> dict[str, Any]:
+    """Train `algo` for `team` until `timesteps` total; returns the final json record (see module docstring)."""
+    import torch
+
+    torch.set_num_threads(1)
+    if team not in TEAMS:
+        raise ValueError(f"team must be one of {list(TEAMS)}, got {team!r}")
+    if algo not in ALGOS:
+        raise ValueError(f"algo must be one of {list(ALGOS)}, got {algo!r}")
+    for name, v, lo in (("timesteps", timesteps, 1), ("n_envs", n_envs, 1), ("eval_every", eval_every, 0),
+                        ("eval_episodes", eval_episodes, 1)):
+        if not isinstance(v, int) or v < lo:
+            raise ValueError(f"{name} must be an integer >= {lo}, got {v!r}")
+    if team == "targets" and opponent is None:
+        opponent = "ipf"
+    if team == "pursuers" and opponent is not None:
+        raise ValueError("opponent: only for --team targets")
+    zip_path, json_path = model_paths(out)
+    curve_path = zip_path.with_name(zip_path.stem + "_curve.png")
+    cfg = build_config(scenario, team, overrides)
+    opp, opp_name = make_opponent(opponent, cfg) if team == "targets" else (None, None)
+    venv = make_vec_env(cfg, team=team, n_envs=n_envs, seed=seed, opponent=opp, vec_cls=vec_cls)
+    args = dict(team=team, scenario=scenario, algo=algo, timesteps=timesteps, seed=seed, opponent=opp_name,
+                n_envs=n_envs, eval_every=eval_every, eval_episodes=eval_episodes, overrides=overrides or {},
+                vec_cls=vec_cls)
+    history: list[dict] = []
+    wall_before = 0.0
+    cls = _algo_class(algo)
+    tb = None
+    try:
+        import tensorboard  # noqa: F401
+
+        tb = str(zip_path.parent / "tb")
+    except ImportError:
+        pass
+    if resume and zip_path.exists():
+        rec = json.loads(json_path.read_text()) if json_path.exists() else {}
+        history = rec.get("history", [])
+        wall_before = rec.get("wall_time_s", 0.0)
+        model = cls.load(zip_path, env=venv, device="cpu", tensorboard_log=tb)
+        print(f"[train] resuming {zip_path} at {model.num_timesteps} timesteps")
+    else:
+        if resume:
+            print(f"[train] --resume: no checkpoint at {zip_path}; starting fresh")
+        model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
+                    **_algo_kwargs(algo, venv.num_envs))
+    done0 = model.num_timesteps
+    t0 = time.perf_counter()
+
+    def record(model_now) -> dict[str, Any]:
+        return {"config": config_to_json(cfg), "train": args, "timesteps_done": int(model_now.num_timesteps),
+                "wall_time_s": wall_before + time.perf_counter() - t0, "history": history}
+
+    def eval_fn(m) -> dict:
+        pol = LearnedPolicy(m)
+        return evaluate(cfg, team, pol, episodes=eval_episodes, seed=10_000, opponent=opp)
+
+    def on_eval(m, rec) -> None:
+        history.append(rec)
+        _save_model(m, zip_path)
+        from baselines.atomic import write_json
+
+        write_json(json_path, record(m))
+        plot_curve(history, curve_path, f"{zip_path.stem}: {algo} {team} on {scenario}")
+
+    evalcb = EvalCheckpointCallback(eval_every, eval_fn, on_eval, last_eval=history[-1]["timesteps"] if history
+                                    else done0)
+    cbs = [HuntStatsCallback(), evalcb]
+    remaining = timesteps - done0
+    if progress:
+        cbs.append(TqdmCallback(total=timesteps, initial=done0))
+    if remaining > 0:
+        # a fresh run logs to a new models/tb/NAME_<k>; a resumed one continues the latest
+        model.learn(remaining, callback=cbs, reset_num_timesteps=done0 == 0, tb_log_name=zip_path.stem,
+                    progress_bar=False)
+    if not history or history[-1]["timesteps"] != model.num_timesteps:
+        evalcb.init_callback(model)
+        evalcb.run()
+    venv.close()
+    return record(model)
+
+
+def compare(model_path: str, others: list[str], episodes: int = 50, seed: int = 20_000,
+            deterministic: bool = True) -> dict[str, Any]:
+    """Evaluate a trained model and scripted policies on the model's own scenario, same seeds.
+
+    Pursuer model: success rate of the model and of each of `others` (e.g. random, ipf, pf) as the pursuers.
+    Target model: for each pursuer policy in `others`, its capture rate against the learned targets and against
+    the built-in targets. Returns {name: evaluate() dict}.
+    """
+    import baselines
+
+    zip_path, json_path = model_paths(model_path)
+    meta = json.loads(json_path.read_text())
+    tr = meta["train"]
+    cfg = build_config(tr["scenario"], tr["team"], tr.get("overrides"))
+    learned = LearnedPolicy.load(zip_path, algo=tr["algo"], deterministic=deterministic)
+    out: dict[str, Any] = {}
+    if tr["team"] == "pursuers":
+        out[f"{tr['algo']} (learned)"] = evaluate(cfg, "pursuers", learned, episodes, seed)
+        for name in others:
+            pol = ChasePolicy(cfg) if name == "chase" else baselines.make(name, config=cfg)
+            out[name] = evaluate(cfg, "pursuers", pol, episodes, seed)
+    else:
+        for name in others:
+            opp = ChasePolicy(cfg) if name == "chase" else baselines.make(name, config=cfg)
+            out[f"{name} vs learned targets"] = evaluate(cfg, "targets", learned, episodes, seed, opponent=opp)
+            out[f"{name} vs built-in targets"] = evaluate(cfg, "pursuers", opp, episodes, seed)
+    return out
