@@ -25,16 +25,3 @@ def _factory(algo: str | None):
         return LearnedPolicy.load(path, algo=algo, deterministic=deterministic)
 
     return make
-
-
-def _register() -> None:
-    """Make `baselines.make("sb3"|"ppo"|"sac"|"a2c", config, path=...)` load a model."""
-    import baselines
-
-    register = getattr(baselines, "register", None)
-    if register is not None:
-        for name in ("sb3", *ALGOS):
-            register(name, _factory(None if name == "sb3" else name))
-
-
-_register()
