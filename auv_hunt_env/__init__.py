@@ -14,11 +14,11 @@ from pettingzoo.utils import parallel_to_aec
 from .config import Circle, HuntConfig, MovingCircle, Polygon
 from .env import AUVHuntEnv
 from .observation import ObservationLayout
-from .scenarios import SCENARIOS, make_scenario
+from .scenarios import SCENARIOS, TRAINING_SCENARIOS, make_scenario
 
 __all__ = [
     "parallel_env", "env", "raw_env", "AUVHuntEnv", "HuntConfig", "Circle", "Polygon", "MovingCircle",
-    "SCENARIOS", "make_scenario", "ObservationLayout", "ENV_ID", "REGISTRY_ID",
+    "SCENARIOS", "TRAINING_SCENARIOS", "make_scenario", "ObservationLayout", "ENV_ID", "REGISTRY_ID",
 ]
 __version__ = "0.1.0"
 

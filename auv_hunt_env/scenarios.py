@@ -12,7 +12,7 @@ from typing import Any
 
 from .config import Circle, HuntConfig, MovingCircle, Polygon
 
-__all__ = ["SCENARIOS", "make_scenario"]
+__all__ = ["SCENARIOS", "TRAINING_SCENARIOS", "make_scenario"]
 
 _ROW4 = ((44.0, 12.0), (54.0, 12.0), (64.0, 12.0), (74.0, 12.0))
 _ROW6 = ((34.0, 12.0), (44.0, 12.0), (54.0, 12.0), (64.0, 12.0), (74.0, 12.0), (84.0, 12.0))
@@ -78,8 +78,39 @@ SCENARIOS: dict[str, Callable[..., HuntConfig]] = {
 }
 
 
+_SMALL = dict(area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5, sensing_range=12.0, start_clearance=0.0,
+              target_speed=0.08, target_wander_speed=0.05, target_sensing_range=6.0, collision="penalty",
+              reward_approach=1.0, reward_collision=-0.5)
+
+
+def _training(name: str, **fields: Any) -> Callable[..., HuntConfig]:
+    def factory(**overrides: Any) -> HuntConfig:
+        return pso_comparison(**fields, scenario=name).replace(**overrides)
+
+    return factory
+
+
+# Smaller tasks for learning from scratch (not in the paper): a 50 m empty area, 4 AUVs, 1 target, 200 s
+# episodes, contacts penalised instead of ending the episode. Documented in models/README.md.
+TRAINING_SCENARIOS: dict[str, Callable[..., HuntConfig]] = {
+    # random starts; a slow target (flees at 0.08 m/s within 6 m); capture: 3 AUVs within 8 m, held 2 steps
+    "hunt_small": _training("hunt_small", **_SMALL, capture_count=3, capture_radius=8.0, capture_hold_steps=2),
+    # hunt_small with the AUVs starting in the four corners and sensing 20 m: the team closes in from all sides
+    "hunt_corners": _training("hunt_corners", **{**_SMALL, "sensing_range": 20.0}, capture_count=3,
+                              capture_radius=8.0, capture_hold_steps=2,
+                              auv_starts=((6.0, 6.0), (44.0, 6.0), (44.0, 44.0), (6.0, 44.0))),
+    # hunt_small with the paper's capture rule (4 AUVs within 5 m, held 3 steps)
+    "hunt_small4": _training("hunt_small4", **_SMALL),
+    # the targets' ground: AUVs sense 10 m, targets flee at 0.10 m/s within 8 m; capture: 3 within 6 m, 3 steps
+    "evade_small": _training("evade_small", area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5,
+                             sensing_range=10.0, start_clearance=0.0, target_speed=0.10, target_wander_speed=0.05,
+                             target_sensing_range=8.0, collision="penalty", capture_count=3, capture_radius=6.0),
+}
+
+
 def make_scenario(name: str, **overrides: Any) -> HuntConfig:
-    """The config of scenario `name` with `overrides` applied."""
-    if name not in SCENARIOS:
-        raise ValueError(f"scenario must be one of {sorted(SCENARIOS)}, got {name!r}")
-    return SCENARIOS[name](**overrides)
+    """The config of scenario `name` (paper or training scenario) with `overrides` applied."""
+    factory = SCENARIOS.get(name) or TRAINING_SCENARIOS.get(name)
+    if factory is None:
+        raise ValueError(f"scenario must be one of {sorted(SCENARIOS) + sorted(TRAINING_SCENARIOS)}, got {name!r}")
+    return factory(**overrides)

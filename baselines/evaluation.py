@@ -168,8 +168,9 @@ def parse_args(argv: list[str] | None = None) -> BenchmarkSpec:
     import auv_hunt_env
 
     a = build_parser().parse_args(argv)
-    if a.scenario not in auv_hunt_env.SCENARIOS:
-        raise ValueError(f"--scenario must be one of {sorted(auv_hunt_env.SCENARIOS)}, got {a.scenario!r}")
+    names = sorted(auv_hunt_env.SCENARIOS) + sorted(auv_hunt_env.TRAINING_SCENARIOS)
+    if a.scenario not in names:
+        raise ValueError(f"--scenario must be one of {names}, got {a.scenario!r}")
     for opt, v in (("--episodes", a.episodes), ("--batches", a.batches)):
         if v < 1:
             raise ValueError(f"{opt} must be an integer >= 1, got {v}")

@@ -26,30 +26,7 @@ from .vec_env import TEAMS, make_vec_env
 __all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "make_opponent", "train", "config_to_json",
            "plot_curve"]
 
-_SMALL = dict(area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5, sensing_range=12.0, start_clearance=0.0,
-              target_speed=0.08, target_wander_speed=0.05, target_sensing_range=6.0, collision="penalty",
-              reward_approach=1.0, reward_collision=-0.5)
-
-# Training scenarios suited to learning from scratch: (env scenario, overrides). Documented in models/README.md.
-TRAIN_SCENARIOS: dict[str, tuple[str, dict[str, Any]]] = {
-    # 4 AUVs and 1 slow target (flees at 0.08 m/s once an AUV is within 6 m) placed at random in a 50 m empty
-    # area, AUVs sense 12 m, 200 s episodes; capture needs 3 AUVs within 8 m around the target (held 2 steps);
-    # contacts cost 0.5 instead of ending the episode; approach shaping 1 per metre.
-    "hunt_small": ("pso_comparison", dict(_SMALL, capture_count=3, capture_radius=8.0, capture_hold_steps=2)),
-    # hunt_small with the AUVs starting in the four corners (6 m in) and sensing 20 m: the target starts in the
-    # middle region (>= 20 m from every AUV) and the team closes in from all sides.
-    "hunt_corners": ("pso_comparison", dict(_SMALL, capture_count=3, capture_radius=8.0, capture_hold_steps=2,
-                                            sensing_range=20.0,
-                                            auv_starts=((6.0, 6.0), (44.0, 6.0), (44.0, 44.0), (6.0, 44.0)))),
-    # the same with the paper's capture rule (4 AUVs within 5 m, held 3 steps).
-    "hunt_small4": ("pso_comparison", dict(_SMALL)),
-    # the targets' ground: 4 AUVs, 1 target at random in a 50 m empty area, AUVs sense 10 m, targets 8 m at
-    # 0.10 m/s, 200 s episodes; capture: 3 AUVs within 6 m around the target, held 3 steps.
-    "evade_small": ("pso_comparison", dict(area_size=50.0, n_obstacles=0, max_cycles=400, map_cells=5,
-                                           sensing_range=10.0, start_clearance=0.0, target_speed=0.10,
-                                           target_wander_speed=0.05, target_sensing_range=8.0, collision="penalty",
-                                           capture_count=3, capture_radius=6.0)),
-}
+TRAIN_SCENARIOS = auv_hunt_env.TRAINING_SCENARIOS  # the env's scenarios for learning from scratch
 
 
 def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
@@ -74,14 +51,7 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
 
 def build_config(scenario: str, team: str, overrides: dict[str, Any] | None = None) -> auv_hunt_env.HuntConfig:
     """The HuntConfig of an env scenario or a training scenario, plus validated overrides."""
-    if scenario in TRAIN_SCENARIOS:
-        base, over = TRAIN_SCENARIOS[scenario]
-        cfg = auv_hunt_env.make_scenario(base, **over)
-    elif scenario in auv_hunt_env.SCENARIOS:
-        cfg = auv_hunt_env.make_scenario(scenario)
-    else:
-        raise ValueError(f"scenario must be one of {sorted(auv_hunt_env.SCENARIOS) + sorted(TRAIN_SCENARIOS)}, "
-                         f"got {scenario!r}")
+    cfg = auv_hunt_env.make_scenario(scenario)
     cfg = cfg.replace(**(overrides or {}), learners=team)
     return dataclasses.replace(cfg, scenario=scenario)
 
