@@ -9,8 +9,11 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import numbers
 from dataclasses import dataclass, field
 from typing import Any
+
+import numpy as np
 
 __all__ = ["Circle", "Polygon", "MovingCircle", "HuntConfig", "make_config"]
 
@@ -175,11 +178,16 @@ def _check_names(changes: dict) -> None:
 
 
 def _is_int(v: Any) -> bool:
-    return isinstance(v, int) and not isinstance(v, bool)
+    return isinstance(v, numbers.Integral) and not isinstance(v, (bool, np.bool_))
 
 
 def _is_real(v: Any) -> bool:
-    return (isinstance(v, (int, float)) and not isinstance(v, bool)) and math.isfinite(v)
+    if not isinstance(v, numbers.Real) or isinstance(v, (bool, np.bool_)):
+        return False
+    try:
+        return math.isfinite(v)
+    except OverflowError:  # an int too large for a float
+        return False
 
 
 def _int(name: str, v: Any, lo: int, hi: int) -> None:
@@ -195,7 +203,7 @@ def _real(name: str, v: Any, lo: float, hi: float, *, open_lo: bool = False) -> 
 
 
 def _choice(name: str, v: Any, options: tuple[str, ...]) -> None:
-    if v not in options:
+    if not isinstance(v, str) or v not in options:
         raise ValueError(f"{name} must be one of {list(options)}, got {v!r}")
 
 
@@ -229,8 +237,9 @@ def _validate(c: HuntConfig) -> None:
     _real("auv_radius", c.auv_radius, 0.05, 5.0)
     _real("target_radius", c.target_radius, 0.05, 5.0)
     s = c.obstacle_size
-    if not (isinstance(s, (tuple, list)) and len(s) == 2 and all(_is_real(k) for k in s)
-            and 0 < s[0] <= s[1] <= c.area_size / 2):
+    random_obstacles = c.obstacles is None and c.obstacle_count_range[1] > 0
+    top = c.area_size / 2 if random_obstacles else math.inf  # only drawn obstacles must fit the area
+    if not (isinstance(s, (tuple, list)) and len(s) == 2 and all(_is_real(k) for k in s) and 0 < s[0] <= s[1] <= top):
         raise ValueError(
             f"obstacle_size must be a pair (lo, hi) with 0 < lo <= hi <= area_size/2 = {c.area_size / 2}, got {s!r}")
     _real("obstacle_gap", c.obstacle_gap, 0.0, c.area_size / 4)
@@ -270,6 +279,9 @@ def _validate(c: HuntConfig) -> None:
     _int("n_rays", c.n_rays, 1, 360)
     _real("explore_cell", c.explore_cell, c.area_size / 1000, c.area_size / 4)
     _int("map_cells", c.map_cells, 1, 64)
+    if c.sensing_range / c.explore_cell > 100:  # bounds the explored-map window marked per AUV and step
+        raise ValueError(f"explore_cell must be >= sensing_range / 100 = {c.sensing_range / 100} m, "
+                         f"got {c.explore_cell!r}")
     _real("capture_radius", c.capture_radius, 0.1, c.area_size)
     _int("capture_count", c.capture_count, 1, 64)
     _int("capture_hold_steps", c.capture_hold_steps, 1, 1000)
@@ -303,9 +315,10 @@ def _validate(c: HuntConfig) -> None:
 
 
 def _circle(name: str, o: Circle | MovingCircle, area: float) -> None:
-    if not (_is_real(o.x) and _is_real(o.y) and _is_real(o.radius) and 0 < o.radius <= area / 2):
-        raise ValueError(f"{name}: circle ({o.x!r}, {o.y!r}, radius {o.radius!r}) needs a finite centre and "
-                         f"0 < radius <= area_size/2 = {area / 2}")
+    if not (_is_real(o.x) and _is_real(o.y) and _is_real(o.radius) and 0 <= o.x <= area and 0 <= o.y <= area
+            and 0 < o.radius <= area / 2):
+        raise ValueError(f"{name}: circle ({o.x!r}, {o.y!r}, radius {o.radius!r}) needs a centre inside "
+                         f"[0, {area}]^2 and 0 < radius <= area_size/2 = {area / 2}")
 
 
 def _convex_ccw(vertices: tuple[tuple[float, float], ...]) -> bool:

@@ -28,6 +28,13 @@ DISCRETE_HEADINGS = np.vstack(
 )
 
 
+def _plain(a: Any) -> bool:
+    """A list or tuple of two real numbers (not bools), convertible without surprises."""
+    return isinstance(a, (list, tuple)) and len(a) == 2 and all(
+        isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
+        and (not isinstance(x, int) or abs(x) < 2**63) for x in a)
+
+
 class AUVHuntEnv(ParallelEnv, EzPickle):
     """Multi-AUV cooperative target hunting in a 2-D surface-water area (pymunk).
 
@@ -361,20 +368,17 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                     raise ValueError(f"action for {names[k]} must be an integer in [0, 8], got {a!r}")
                 out[k] = DISCRETE_HEADINGS[int(a)]
             return out * speed
-        try:
-            v = np.array(values, dtype=np.float64)
-        except (ValueError, TypeError):
-            v = None
-        if v is None or v.shape != (len(present), 2) or np.isnan(v).any():
-            for k, a in zip(present, values):  # find the culprit for a clear message
-                try:
-                    one = np.asarray(a, dtype=np.float64)
-                except (ValueError, TypeError):
-                    raise ValueError(f"action for {names[k]} must be 2 numbers, got {a!r}") from None
-                if one.shape != (2,):
-                    raise ValueError(f"action for {names[k]} must have shape (2,), got shape {one.shape}")
-                if np.isnan(one).any():
-                    raise ValueError(f"action for {names[k]} contains NaN: {one}")
+        arrays = [a if type(a) is np.ndarray else np.asarray(a) if _plain(a) else None for a in values]
+        if any(a is None or a.dtype.kind not in "iuf" or a.shape != (2,) for a in arrays):
+            for k, a, arr in zip(present, values, arrays):  # the culprit, for a clear message
+                if arr is None or arr.dtype.kind not in "iuf":
+                    raise ValueError(f"action for {names[k]} must be 2 real numbers, got {a!r}")
+                if arr.shape != (2,):
+                    raise ValueError(f"action for {names[k]} must have shape (2,), got shape {arr.shape}")
+        v = np.array(arrays, dtype=np.float64)
+        if np.isnan(v).any():
+            k = present[int(np.isnan(v).any(axis=1).argmax())]
+            raise ValueError(f"action for {names[k]} contains NaN: {actions[names[k]]!r}")
         np.maximum(v, -1.0, out=v)
         np.minimum(v, 1.0, out=v)
         norm = np.sqrt((v * v).sum(axis=1, keepdims=True))

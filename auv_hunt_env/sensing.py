@@ -30,7 +30,8 @@ class ExploredMap:
         centres_1d = (np.arange(self.n) + 0.5) * self.cell
         xx, yy = np.meshgrid(centres_1d, centres_1d)  # [iy, ix]
         pts = np.stack([xx.ravel(), yy.ravel()], axis=1)
-        dist, _ = nearest_surface(pts, circles, polys, None)
+        dist = np.concatenate([nearest_surface(chunk, circles, polys, None, reach=0.0)[0]  # bounded memory
+                               for chunk in np.array_split(pts, max(1, len(pts) // 4096))])
         inside = (pts < cfg.area_size).all(axis=1)  # the last row/column may overhang the area
         self.free = ((dist > 0) & inside).reshape(self.n, self.n)
         self.n_free = max(int(self.free.sum()), 1)
