@@ -10,7 +10,8 @@
                                     evaluate a trained model and scripted policies on its scenario, same seeds
 
 Scenarios: any auv_hunt_env scenario: the paper's (SCENARIOS) or one for learning from scratch
-(TRAINING_SCENARIOS: hunt_small, hunt_corners, hunt_small4, evade_small; see models/README.md). Writes models/NAME.zip, NAME.json, NAME_curve.png.
+(TRAINING_SCENARIOS: hunt_small, hunt_corners, hunt_small4, evade_small; see models/README.md).
+Writes models/NAME.zip, NAME.json, NAME_curve.png.
 """
 
 from __future__ import annotations
