@@ -40,8 +40,9 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
 
     A team of AUVs searches a walled square area with obstacles for evading
     targets and must surround each one with at least `capture_count` working
-    AUVs. Reproduces the setting of Cao et al., Applied Sciences 8(6) 973
-    (2018); see SPEC.md for the precise reading.
+    AUVs. Reproduces the setting of "Multi-AUV Cooperative Target Hunting Based
+    on Improved Potential Field in a Surface-Water Environment", Applied Sciences 8(6) 973
+    (2018); see docs/spec.md for the precise reading.
 
     ## Agents
     `learners="pursuers"` (default): agents `auv_0..auv_{n-1}`, targets run the

@@ -37,7 +37,8 @@ __all__ = [
     "run_benchmark", "main", "RandomPolicy", "ZeroPolicy",
 ]
 
-PAPER = {  # Cao et al. 2018: Table 1 (scenario comparison) and Fig. 8 success rates (scenario pso_comparison)
+# the paper (Applied Sciences 2018): Table 1 (scenario comparison) and Fig. 8 success rates (pso_comparison)
+PAPER = {
     "ipf": {"path_length_m": (845.3, 52.1), "hunting_time_s": (681.9, 30.5), "success": "mostly 100% per batch"},
     "pf": {"path_length_m": (992.7, 75.6), "hunting_time_s": (807.6, 57.3), "success": None},
     "pso": {"path_length_m": None, "hunting_time_s": None, "success": "80-100% per batch"},

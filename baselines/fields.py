@@ -1,6 +1,6 @@
 """Potential-field primitives (pure, vectorised over the team).
 
-The three degrees of Cao et al. (2018), eqs. 4-11, as read in SPEC 6.1:
+The three degrees of the paper (Applied Sciences 8(6) 973, 2018), eqs. 4-11, as read in SPEC 6.1:
 
 - `dispersion_degree` H_D = exp(-(delta - mu)^2 / (2 sigma^2)), delta = mean
   pairwise distance / diagonal, mu, sigma = running mean and half-range of
