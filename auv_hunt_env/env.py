@@ -209,7 +209,9 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._pursuer_obs_all = self._pursuer_observations()
         if self.pursuer_policy is not None and not self.pursuers_learn:
             self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
-        self.trails: list[np.ndarray] = [self.world.pos]
+        self._trail = np.empty((min(cfg.max_cycles, 1023) + 1, *self.world.pos.shape))  # grows by doubling
+        self._trail[0] = self.world.pos
+        self._trail_len = 1
         if self._renderer is not None:
             self._renderer.reset()
         obs = self._observations(self.agents)
@@ -267,7 +269,10 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             w.stop_target(int(j))
             self.caught_at[j] = t
             self.events.append((t, "caught", int(j)))
-        self.trails.append(w.pos)
+        if self._trail_len == len(self._trail):
+            self._trail = np.concatenate([self._trail, np.empty_like(self._trail)])
+        self._trail[self._trail_len] = w.pos
+        self._trail_len += 1
 
         success = not w.target_free.any()
         failed = (cfg.collision == "fail" and bool(contacts_set)) or not w.auv_working.any()
@@ -534,7 +539,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             "target_found": self.knowledge.found.copy(),
             "target_caught": ~w.target_free,
             "explored": self.explored.explored & self.explored.free,
-            "trails": np.stack(self.trails),  # (steps + 1, A + T, 2)
+            "trails": self._trail[: self._trail_len].copy(),  # (steps + 1, A + T, 2)
             "time": w.time,
         }
 
