@@ -17,7 +17,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _train(out: Path, timesteps: int, *extra: str) -> list[str]:
     return [sys.executable, str(ROOT / "scripts" / "train.py"), "--team", "pursuers", "--scenario", "hunt_small",
-            "--algo", "ppo", "--timesteps", str(timesteps), "--seed", "0", "--out", str(out), "--n-envs", "1",
+            "--algo", "a2c", "--timesteps", str(timesteps), "--seed", "0", "--out", str(out), "--n-envs", "1",
             "--eval-every", "1", "--eval-episodes", "1", "--set", "max_cycles=30", "--no-progress", *extra]
 
 
