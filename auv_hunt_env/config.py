@@ -15,7 +15,7 @@ from typing import Any
 
 import numpy as np
 
-__all__ = ["Circle", "Polygon", "MovingCircle", "HuntConfig", "make_config"]
+__all__ = ["Circle", "Polygon", "MovingCircle", "HuntConfig"]
 
 
 @dataclass(frozen=True)
@@ -157,12 +157,6 @@ class HuntConfig:
     def obstacle_count_range(self) -> tuple[int, int]:
         n = self.n_obstacles
         return (n, n) if isinstance(n, int) else (int(n[0]), int(n[1]))
-
-
-def make_config(base: HuntConfig | None = None, **overrides: Any) -> HuntConfig:
-    """`base` (default: `HuntConfig()`) with validated `overrides`."""
-    base = HuntConfig() if base is None else base
-    return base.replace(**overrides)
 
 
 # validation ---------------------------------------------------------------

@@ -12,7 +12,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-__all__ = ["PolygonSet", "Sonar", "ray_cast", "nearest_surface", "near_circles"]
+__all__ = ["PolygonSet", "Sonar", "nearest_surface", "near_circles"]
 
 
 @dataclass(frozen=True)
@@ -129,12 +129,6 @@ class Sonar:
             side = origins @ self.normals_t - self.polygons.offsets  # (P, E) > 0 outside that edge
             best[(np.maximum.reduceat(side, self.polygons.starts, axis=1) <= 0).any(axis=1)] = 0.0
         return best
-
-
-def ray_cast(origins: np.ndarray, directions: np.ndarray, max_range: float, circles: np.ndarray,
-             polygons: PolygonSet, size: float) -> np.ndarray:
-    """One-off `Sonar(directions, max_range, polygons, size).sweep(origins, circles)`."""
-    return Sonar(directions, max_range, polygons, size).sweep(origins, circles)
 
 
 def _safe_inverse(x: np.ndarray) -> np.ndarray:

@@ -4,7 +4,7 @@
 
 Prints the median over `--runs` interleaved runs of:
 - env: `auv_hunt_env.parallel_env(scenario)` stepped with random actions;
-- floor: the same pymunk stepping (`World.step`) and sonar sweep (`ray_cast`
+- floor: the same pymunk stepping (`World.step`) and sonar sweep (`Sonar.sweep`
   for every body) on the same layout, without anything else of the env;
 - mpe2: `mpe2.simple_tag_v3.parallel_env(num_adversaries=6, num_good=2,
   num_obstacles=5)` with random actions, if mpe2 is installed.
