@@ -187,7 +187,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         rng = self.np_random
         self.layout: Layout = make_layout(cfg, rng)
         self.world = World(cfg, self.layout)
-        self.polys = self.layout.polygon_set()
+        self.polys = self.layout.polys
         self.sonar = Sonar(self._ray_dirs, cfg.sensing_range, self.polys, cfg.area_size)
         self.explored = ExploredMap(cfg, self.layout.circles, self.polys)
         self.knowledge = TeamKnowledge(cfg.n_targets, cfg.sensing_range)
@@ -318,9 +318,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             stats = self.episode_stats(success)
             for name in infos:  # "r" (own return) and "l" (steps) as Stable-Baselines3's Monitor reports them
                 infos[name]["episode"] = {**stats, "r": returns[name], "l": self.steps}
-        if end_all or timeout:
             self.agents = []
-        elif n_caught or broken_now is not None:
+        elif n_caught or (broken_now is not None and broken_now.any()):
             self.agents = [a for a in self.agents if not terms[a]]
         if self.render_mode == "human":
             self.render()

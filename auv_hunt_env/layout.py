@@ -23,14 +23,12 @@ class Layout:
     dynamic: np.ndarray  # (D, 5) moving circles x, y, r, vx, vy
     auv_starts: np.ndarray  # (A, 2)
     target_starts: np.ndarray  # (T, 2)
-
-    def polygon_set(self) -> PolygonSet:
-        return PolygonSet.build(self.polygons)
+    polys: PolygonSet  # the polygons as edge arrays, built once
 
     def obstacle_bounds(self) -> np.ndarray:
         """(O, 3) bounding circle of every static obstacle, circles first."""
-        polys = [(*v.mean(axis=0), np.linalg.norm(v - v.mean(axis=0), axis=1).max()) for v in self.polygons]
-        return np.concatenate([self.circles.reshape(-1, 3), np.asarray(polys).reshape(-1, 3)])
+        polys = np.hstack([self.polys.centres, self.polys.radii[:, None]])
+        return np.concatenate([self.circles.reshape(-1, 3), polys])
 
 
 def make_layout(cfg: HuntConfig, rng: np.random.Generator) -> Layout:
@@ -62,7 +60,7 @@ def make_layout(cfg: HuntConfig, rng: np.random.Generator) -> Layout:
     else:
         away = cfg.sensing_range + cfg.start_clearance
         targets = _free_points(cfg, rng, cfg.n_targets, blockers, polys, auvs, "n_targets", away)
-    return Layout(circles, polygons, dynamic, auvs, targets)
+    return Layout(circles, polygons, dynamic, auvs, targets, polys)
 
 
 def _random_obstacles(cfg: HuntConfig, rng: np.random.Generator, keep_clear: np.ndarray):
