@@ -7,9 +7,9 @@ policies act on the observations alone, decoded with
 `auv_hunt_env.ObservationLayout("pursuers", config).physical`, plus the static
 `HuntConfig`.
 
-Note for episode loops: PettingZoo returns the observation of an AUV that
-broke down in the same step (with `terminated=True`) but it is no longer in
-`env.agents`; `run_episode` below keeps only the actions of `env.agents`.
+Episode loops may pass `policy.act(observations)` straight to `env.step`: the
+env ignores actions for agents that are already done (an AUV that broke down
+this step still has an observation, but is no longer in `env.agents`).
 """
 
 from __future__ import annotations
@@ -22,13 +22,12 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
+from auv_hunt_env.env import DISCRETE_HEADINGS
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "to_actions", "check_params", "validate_ranges", "run_episode",
            "DISCRETE_ACTIONS"]
 
-# Discrete(9) of the env: 8 headings 45 deg apart CCW from +x, then stop.
-DISCRETE_ACTIONS = np.vstack([np.stack([np.cos(np.arange(8) * math.pi / 4), np.sin(np.arange(8) * math.pi / 4)], 1),
-                              [[0.0, 0.0]]])
+DISCRETE_ACTIONS = DISCRETE_HEADINGS  # Discrete(9) of the env: 8 headings 45 deg apart CCW from +x, then stop
 
 
 @runtime_checkable
@@ -53,7 +52,7 @@ def validate_ranges(obj: Any, ranges: dict[str, tuple[float, float]], ints: tupl
     """Raise `ValueError` naming the field and its range for any value outside `ranges` (inclusive)."""
     for name, (lo, hi) in ranges.items():
         v = getattr(obj, name)
-        is_num = isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+        is_num = (isinstance(v, int) and not isinstance(v, bool)) or (isinstance(v, float) and math.isfinite(v))
         if name in ints:
             is_num = is_num and isinstance(v, int)
         if not is_num or not lo <= v <= hi:
