@@ -34,7 +34,7 @@ from . import atomic
 __all__ = [
     "PAPER", "BenchmarkSpec", "PolicySpec", "parse_args", "make_policy", "run_episode", "summarize",
     "wilcoxon_table", "batch_success", "parse_literal", "parse_policies", "record_episode", "format_table",
-    "run_benchmark", "main", "RandomPolicy", "ZeroPolicy",
+    "run_benchmark", "main", "ZeroPolicy",
 ]
 
 # the paper (Applied Sciences 2018): Table 1 (scenario comparison) and Fig. 8 success rates (pso_comparison)
@@ -47,7 +47,7 @@ PAPER_SCENARIO = {"path_length_m": "comparison", "hunting_time_s": "comparison",
 PAPER_RATIO = {"path_length_m": 845.3 / 992.7, "hunting_time_s": 681.9 / 807.6}
 EPISODE_KEYS = ("seed", "success", "path_length_m", "hunting_time_s", "steps", "collisions", "captures")
 PARTIAL = "partial.jsonl"
-STANDINS = ("random", "zero")  # used when `baselines.make` does not know these names
+STANDINS = ("zero",)  # test stand-ins `baselines.make` does not know
 
 
 # policies ----------------------------------------------------------------------
@@ -63,20 +63,6 @@ class ZeroPolicy:
         return {a: np.zeros(2, np.float32) for a in observations}
 
 
-class RandomPolicy:
-    """Stand-in team policy: uniform random velocity demands, seeded by `reset`."""
-
-    def __init__(self) -> None:
-        self.rng = np.random.default_rng(0)
-
-    def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-
-    def act(self, observations: dict) -> dict:
-        v = self.rng.uniform(-1.0, 1.0, (len(observations), 2)).astype(np.float32)
-        return dict(zip(observations, v, strict=True))
-
-
 @dataclass(frozen=True)
 class PolicySpec:
     """One `--policies` entry: NAME or NAME:PATH (a learned model); `label` keys the results."""
@@ -87,7 +73,7 @@ class PolicySpec:
 
 
 def make_policy(spec: PolicySpec, config) -> Any:
-    """`baselines.make(name, config=config[, path=path])`, or a built-in stand-in (random, zero)."""
+    """`baselines.make(name, config=config[, path=path])`, or the built-in stand-in `zero`."""
     kwargs = {} if spec.path is None else {"path": spec.path}
     try:
         import baselines
@@ -95,7 +81,7 @@ def make_policy(spec: PolicySpec, config) -> Any:
         return baselines.make(spec.name, config=config, **kwargs)
     except (ValueError, KeyError, AttributeError, ImportError, NotImplementedError):
         if spec.name in STANDINS and spec.path is None:
-            return RandomPolicy() if spec.name == "random" else ZeroPolicy()
+            return ZeroPolicy()
         raise
 
 

@@ -8,11 +8,11 @@
 from __future__ import annotations
 
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
-from .policy import ALGOS, ChasePolicy, LearnedPolicy, RandomPolicy, evaluate, load_model, model_paths
+from .policy import ALGOS, ChasePolicy, LearnedPolicy, evaluate, load_model, model_paths
 from .vec_env import TEAMS, HuntVecEnv, make_vec_env
 
 __all__ = [
-    "make_vec_env", "HuntVecEnv", "TEAMS", "LearnedPolicy", "RandomPolicy", "ChasePolicy", "evaluate",
+    "make_vec_env", "HuntVecEnv", "TEAMS", "LearnedPolicy", "ChasePolicy", "evaluate",
     "load_model", "model_paths", "ALGOS", "HuntStatsCallback", "TqdmCallback", "EvalCheckpointCallback",
 ]
 

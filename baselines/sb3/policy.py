@@ -10,7 +10,7 @@ import numpy as np
 
 import auv_hunt_env
 
-__all__ = ["LearnedPolicy", "RandomPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
+__all__ = ["LearnedPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
 
 ALGOS = ("ppo", "sac", "a2c")
 
@@ -72,22 +72,6 @@ class LearnedPolicy:
                              f"team or scenario size), got {batch.shape[1:]}")
         act, _ = self.model.predict(batch, deterministic=self.deterministic)
         return {n: act[i] for i, n in enumerate(names)}
-
-
-class RandomPolicy:
-    """Uniform random actions for every agent (continuous Box(-1, 1, (2,)) or Discrete(9))."""
-
-    def __init__(self, action_type: str = "continuous"):
-        self.discrete = action_type == "discrete"
-        self.rng = np.random.default_rng()
-
-    def reset(self, seed: int | None = None) -> None:
-        self.rng = np.random.default_rng(seed)
-
-    def act(self, observations: dict) -> dict:
-        if self.discrete:
-            return {n: int(self.rng.integers(9)) for n in observations}
-        return {n: self.rng.uniform(-1.0, 1.0, 2) for n in observations}
 
 
 class ChasePolicy:
