@@ -300,15 +300,6 @@ def run_job(scenario: str, policy: str, budget: int, seed: int, stats: Stats, sl
         gc.collect()
         if probe() is not None:
             stats.envs_leaked += 1
-            clear_space_caches()  # release it so the memory figures show any other growth
-
-
-def clear_space_caches() -> None:
-    """Work around `functools.cache` on AUVHuntEnv.observation_space/action_space keeping every instance."""
-    for name in ("observation_space", "action_space"):
-        clear = getattr(getattr(auv_hunt_env.AUVHuntEnv, name, None), "cache_clear", None)
-        if clear is not None:
-            clear()
 
 
 def run_episode(env, team, targets, ep_seed: int, left: int, stats: Stats, slop: float, speed_tol: float,
