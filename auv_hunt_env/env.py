@@ -5,6 +5,7 @@ from __future__ import annotations
 import math
 from typing import Any
 
+import numba
 import numpy as np
 from gymnasium import spaces
 from gymnasium.utils import EzPickle, seeding
@@ -13,10 +14,10 @@ from pettingzoo import ParallelEnv
 from .config import HuntConfig
 from .geometry import Sonar
 from .layout import Layout, make_layout
-from .observation import ObservationLayout
+from .observation import ObservationLayout, fill_pursuer_observations
 from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
 from .scenarios import make_scenario
-from .sensing import ExploredMap, TeamKnowledge, ray_directions
+from .sensing import ExploredMap, TeamKnowledge, pair_offsets, ray_directions
 from .targets import TargetBehaviour
 from .world import World
 
@@ -33,6 +34,20 @@ def _plain(a: Any) -> bool:
     return isinstance(a, (list, tuple)) and len(a) == 2 and all(
         isinstance(x, (int, float, np.integer, np.floating)) and not isinstance(x, (bool, np.bool_))
         and (not isinstance(x, int) or abs(x) < 2**63) for x in a)
+
+
+@numba.njit(cache=True, nogil=True)
+def _clip_scale(flat: np.ndarray, speed: float, out: np.ndarray, rows: np.ndarray) -> int:
+    """Clip each action (x, y) of `flat` (2N,) to [-1, 1], scale it to at most
+    unit length, then to m/s, into `out[rows[k]]`; the first action holding NaN, or -1."""
+    for k in range(rows.shape[0]):
+        x, y = float(flat[2 * k]), float(flat[2 * k + 1])
+        if math.isnan(x) or math.isnan(y):
+            return k
+        x, y = min(max(x, -1.0), 1.0), min(max(y, -1.0), 1.0)
+        norm = max(math.sqrt(x * x + y * y), 1.0)
+        out[rows[k], 0], out[rows[k], 1] = x / norm * speed, y / norm * speed
+    return -1
 
 
 class AUVHuntEnv(ParallelEnv, EzPickle):
@@ -139,7 +154,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.agents: list[str] = []
         self._layouts = {"pursuers": ObservationLayout("pursuers", cfg), "targets": ObservationLayout("targets", cfg)}
         self._obs_space = {t: lay.space() for t, lay in self._layouts.items()}
-        self._slices = {k: s for k, (s, _) in self._layouts["pursuers"].parts.items()}
         if cfg.action_type == "continuous":
             self._act_space = spaces.Box(-1.0, 1.0, (2,), dtype=np.float32)
         else:
@@ -148,9 +162,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._index = {n: i for i, n in enumerate(self.auv_names)} | {n: j for j, n in enumerate(self.target_names)}
         self._possible = set(self.possible_agents)
         self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
-        self._zeros_a = np.zeros(cfg.n_auvs)
-        self._others = np.array([[j for j in range(cfg.n_auvs) if j != i] for i in range(cfg.n_auvs)],
-                                dtype=np.intp).reshape(cfg.n_auvs, cfg.n_auvs - 1)
+        self._no_contacts = [0.0] * cfg.n_auvs  # also the approach gains when unweighted
         self.state_space = self._make_state_space()
         self.np_random, _ = seeding.np_random(None)
         self.world: World | None = None
@@ -224,8 +236,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         """One sonar sweep for every body and the target-AUV geometry."""
         w = self.world
         self._rays = self.sonar.sweep(w.pos, w.obstacle_circles())  # (A + T, R) metres
-        self._rel = w.target_pos[:, None, :] - w.auv_pos[None, :, :]  # (T, A, 2) target minus AUV
-        self._d2 = (self._rel * self._rel).sum(axis=2)
+        self._rel, self._d2 = pair_offsets(w.target_pos, w.auv_pos)  # (T, A, 2) target minus AUV; (T, A) squared
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
@@ -245,37 +256,38 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         contacts_set = w.step(auv_cmd, target_cmd)
         self.steps += 1
         t = w.time
-        contacts = self._zeros_a
+        contacts = self._no_contacts
         if contacts_set:
-            contacts = np.zeros(cfg.n_auvs)
-            contacts[list(contacts_set)] = 1.0
+            contacts = [1.0 if i in contacts_set else 0.0 for i in range(cfg.n_auvs)]
             self.n_collisions += len(contacts_set)
         broken_now = None
         if self._breakdowns_possible:
-            broken_now = due_breakdowns(cfg, t, w.auv_working, self.np_random)
-            for i in np.flatnonzero(broken_now):
-                w.break_auv(int(i))
-                self.events.append((t, "breakdown", int(i)))
-            self.n_breakdowns += int(broken_now.sum())
+            broken_now = due_breakdowns(cfg, t, w.auv_working, self.np_random).tolist()
+            for i in [i for i, b in enumerate(broken_now) if b]:
+                w.break_auv(i)
+                self.events.append((t, "breakdown", i))
+                self.n_breakdowns += 1
         self._sense()
         new_cells = self.explored.mark(w.auv_pos if self.n_breakdowns == 0 else w.auv_pos[w.auv_working])
-        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t)
-        if new_found.any():
-            self.events += [(t, "found", int(j)) for j in np.flatnonzero(new_found)]
+        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t).tolist()
+        n_found = sum(new_found)
+        if n_found:
+            self.events += [(t, "found", j) for j, new in enumerate(new_found) if new]
         self.hold, caught_now = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, self.hold,
                                              d2=self._d2)
-        n_caught = int(caught_now.sum())
-        for j in np.flatnonzero(caught_now):
-            w.stop_target(int(j))
+        caught_now = caught_now.tolist()
+        n_caught = sum(caught_now)
+        for j in [j for j, c in enumerate(caught_now) if c] if n_caught else ():
+            w.stop_target(j)
             self.caught_at[j] = t
-            self.events.append((t, "caught", int(j)))
+            self.events.append((t, "caught", j))
         if self._trail_len == len(self._trail):
             self._trail = np.concatenate([self._trail, np.empty_like(self._trail)])
         self._trail[self._trail_len] = w.pos
         self._trail_len += 1
 
-        success = not w.target_free.any()
-        failed = (cfg.collision == "fail" and bool(contacts_set)) or not w.auv_working.any()
+        success = w.n_free_targets == 0
+        failed = (cfg.collision == "fail" and bool(contacts_set)) or w.n_working == 0
         end_all = success or failed
         timeout = self.steps >= cfg.max_cycles and not end_all
 
@@ -285,30 +297,26 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         obs = self._observations(self.agents)
         index = self._index
         if self.pursuers_learn:
-            approach = self._approach()
-            team, own = pursuer_reward_terms(cfg, n_caught, int(new_found.sum()), new_cells / self.explored.n_free,
-                                             contacts, approach)
+            team, own = pursuer_reward_terms(cfg, n_caught, n_found, new_cells / self.explored.n_free, contacts,
+                                             self._approach())
             team_total = sum(team.values())
-            own_cols = {k: v.tolist() for k, v in own.items()}
-            total = (team_total + sum(own.values())).tolist()
-            broken = broken_now.tolist() if broken_now is not None else None
             for name in self.agents:
                 if name[0] == "a":
                     i = index[name]
-                    rewards[name] = total[i]
-                    terms[name] = end_all or (broken is not None and broken[i])
+                    own_i = {k: c[i] for k, c in own.items()}
+                    rewards[name] = team_total + sum(own_i.values())
+                    terms[name] = end_all or (broken_now is not None and broken_now[i])
                     truncs[name] = timeout
-                    infos[name] = {"reward_terms": {**team, **{k: c[i] for k, c in own_cols.items()}}}
+                    infos[name] = {"reward_terms": {**team, **own_i}}
         if self.targets_learn:
-            parts = target_reward_terms(cfg, w.target_free.astype(float), caught_now.astype(float))
+            parts = target_reward_terms(cfg, w.target_free.astype(float), np.array(caught_now, float))
             cols = {k: v.tolist() for k, v in parts.items()}
             total = sum(parts.values()).tolist()
-            caught = caught_now.tolist()
             for name in self.agents:
                 if name[0] == "t":
                     j = index[name]
                     rewards[name] = total[j]
-                    terms[name] = end_all or caught[j]
+                    terms[name] = end_all or caught_now[j]
                     truncs[name] = timeout
                     infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
         returns = self._returns
@@ -319,7 +327,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             for name in infos:  # "r" (own return) and "l" (steps) as Stable-Baselines3's Monitor reports them
                 infos[name]["episode"] = {**stats, "r": returns[name], "l": self.steps}
             self.agents = []
-        elif n_caught or (broken_now is not None and broken_now.any()):
+        elif n_caught or (broken_now is not None and any(broken_now)):
             self.agents = [a for a in self.agents if not terms[a]]
         if self.render_mode == "human":
             self.render()
@@ -373,22 +381,18 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                     raise ValueError(f"action for {names[k]} must be an integer in [0, 8], got {a!r}")
                 out[k] = DISCRETE_HEADINGS[int(a)]
             return out * speed
-        arrays = [a if type(a) is np.ndarray else np.asarray(a) if _plain(a) else None for a in values]
-        if any(a is None or a.dtype.kind not in "iuf" or a.shape != (2,) for a in arrays):
-            for k, a, arr in zip(present, values, arrays):  # the culprit, for a clear message
+        for m, a in enumerate(values):
+            if type(a) is not np.ndarray or a.dtype.kind not in "iuf" or a.shape != (2,):
+                arr = np.asarray(a) if _plain(a) else None
                 if arr is None or arr.dtype.kind not in "iuf":
-                    raise ValueError(f"action for {names[k]} must be 2 real numbers, got {a!r}")
+                    raise ValueError(f"action for {names[present[m]]} must be 2 real numbers, got {a!r}")
                 if arr.shape != (2,):
-                    raise ValueError(f"action for {names[k]} must have shape (2,), got shape {arr.shape}")
-        v = np.array(arrays, dtype=np.float64)
-        if np.isnan(v).any():
-            k = present[int(np.isnan(v).any(axis=1).argmax())]
-            raise ValueError(f"action for {names[k]} contains NaN: {actions[names[k]]!r}")
-        np.maximum(v, -1.0, out=v)
-        np.minimum(v, 1.0, out=v)
-        norm = np.sqrt((v * v).sum(axis=1, keepdims=True))
-        out[present] = v / np.maximum(norm, 1.0)
-        return out * speed
+                    raise ValueError(f"action for {names[present[m]]} must have shape (2,), got shape {arr.shape}")
+                values[m] = arr
+        bad = _clip_scale(np.concatenate(values), speed, out, np.array(present, np.intp))
+        if bad >= 0:
+            raise ValueError(f"action for {names[present[bad]]} contains NaN: {values[bad]!r}")
+        return out
 
     def _scripted_pursuers(self) -> np.ndarray:
         """Pursuer commands from `pursuer_policy` (working AUVs), or zeros."""
@@ -416,30 +420,11 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
 
     def _pursuer_observations(self) -> np.ndarray:
         """(A, size) observations of every AUV (broken ones too, for their final step)."""
-        cfg, w, lay, kn, sl = self.config, self.world, self._layouts["pursuers"], self.knowledge, self._slices
-        n, size = cfg.n_auvs, cfg.area_size
-        p = w.auv_pos * (1.0 / size)
-        own = np.hstack([w.auv_working[:, None], p, w.auv_vel * (1.0 / lay.vel_scale)])  # (A, 5)
-        out = np.empty((n, lay.size), np.float32)
-        out[:, sl["position"]] = p * 2.0 - 1.0
-        out[:, sl["velocity"]] = own[:, 3:]
-        out[:, sl["sonar"]] = self._rays[:n] * (1.0 / cfg.sensing_range)
-        if kn.found.any():
-            found = kn.found.astype(float)
-            row = np.column_stack([found, found * ~w.target_free, kn.pos * (1.0 / size), kn.vel * (1.0 / lay.vel_scale),
-                                   (w.time - kn.seen_at) * (1.0 / cfg.time_limit)]) * found[:, None]  # (T, 7)
-            tab = np.repeat(row[None], n, axis=0)
-            tab[:, :, 2:4] -= p[:, None, :] * found[None, :, None]
-            out[:, sl["targets"]] = tab.reshape(n, -1)
-        else:
-            out[:, sl["targets"]] = 0.0
-        mates = own[self._others]  # (A, A-1, 5)
-        mates[:, :, 1:3] -= p[:, None, :]
-        out[:, sl["teammates"]] = mates.reshape(n, -1)
-        out[:, sl["explored"]] = self.explored.coarse.reshape(-1)
-        out[:, sl["time"]] = w.time / cfg.time_limit
-        np.maximum(out, lay.low, out=out)
-        np.minimum(out, lay.high, out=out)
+        w, kn = self.world, self.knowledge
+        out = np.empty((self.config.n_auvs, self._layouts["pursuers"].size), np.float32)
+        fill_pursuer_observations(out, self._layouts["pursuers"], w.auv_pos, w.auv_vel, w.auv_working,
+                                  self._rays, kn.found, ~w.target_free, kn.pos, kn.vel, kn.seen_at,
+                                  self.explored.coarse, w.time)
         return out
 
     def _target_observations(self) -> np.ndarray:
@@ -463,15 +448,15 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         np.minimum(out, lay.high, out=out)
         return out
 
-    def _approach(self) -> np.ndarray:
-        """(A,) metres each AUV got closer to its nearest known free target this step."""
+    def _approach(self) -> list[float]:
+        """Metres each AUV got closer to its nearest known free target this step."""
         if self.config.reward_approach == 0:
-            return self._zeros_a
+            return self._no_contacts
         near = self._nearest_known_target_distance()
         known = np.isfinite(near) & np.isfinite(self._near_target)  # inf until a target is known
         gain = np.where(known, self._near_target - np.where(known, near, 0.0), 0.0)
         self._near_target = near
-        return gain
+        return gain.tolist()
 
     def _nearest_known_target_distance(self) -> np.ndarray:
         """(A,) distance from each AUV to its nearest found, free target (inf if none)."""

@@ -8,8 +8,10 @@ index of the polygon each edge belongs to. The area's walls are the square
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 
+import numba
 import numpy as np
 
 __all__ = ["PolygonSet", "Sonar", "nearest_surface", "near_circles"]
@@ -77,63 +79,93 @@ _EMPTY = PolygonSet.build([])
 
 
 class Sonar:
-    """Ray casts from many origins along fixed directions, with everything
-    that depends only on the directions, the walls and the static polygons
-    computed once. `sweep(origins, circles)` -> (P, R) distances."""
+    """Ray casts from many origins along fixed directions against the walls, the
+    static polygons and the circles of the moment. `sweep(origins, circles)` ->
+    (P, R) distances (a compiled kernel; polygons out of range of an origin are skipped)."""
 
     def __init__(self, directions: np.ndarray, max_range: float, polygons: PolygonSet, size: float):
-        self.dirs = np.asarray(directions, float)
+        self.dirs = np.ascontiguousarray(directions, float)
         self.max_range = float(max_range)
+        self.size = float(size)
         self.polygons = polygons
-        dx, dy = self.dirs[:, 0], self.dirs[:, 1]
-        with np.errstate(divide="ignore", invalid="ignore"):
-            # walls: leaving [0, size] along x at t = (bound - ox) / dx = wall_x - ox * inv_dx;
-            # 1/0 becomes a huge finite number so the hot path needs no NaN handling
-            self.inv_dx, self.inv_dy = _safe_inverse(dx), _safe_inverse(dy)
-            self.wall_x = np.where(self.inv_dx > 0, size, 0.0) * self.inv_dx
-            self.wall_y = np.where(self.inv_dy > 0, size, 0.0) * self.inv_dy
-            if len(polygons):
-                e = polygons.edges
-                ex, ey = e[:, 2] - e[:, 0], e[:, 3] - e[:, 1]
-                # ray o + t d meets edge a + u (b - a): t = (a x e - o x e) / (d x e), u = (a x d - o x d) / (d x e)
-                denom = dx[:, None] * ey - dy[:, None] * ex  # (R, E); 0 for an edge parallel to a ray
-                self.inv = 1.0 / np.where(np.abs(denom) < 1e-12, np.nan, denom)  # NaN propagates silently
-                self.t0 = (e[:, 0] * ey - e[:, 1] * ex) * self.inv
-                self.u0 = (e[:, 0][None, :] * dy[:, None] - e[:, 1][None, :] * dx[:, None]) * self.inv
-                self.cross_e = np.stack([ey, -ex])  # o @ cross_e = o x e  (P, E)
-                self.cross_d = np.stack([dy, -dx])  # o @ cross_d = o x d  (P, R)
-                self.normals_t = polygons.normals.T.copy()
+        self._ends = np.append(polygons.starts[1:], len(polygons.edges)).astype(np.intp)
 
     def sweep(self, origins: np.ndarray, circles: np.ndarray) -> np.ndarray:
         """Distance along each ray to the first wall or obstacle, capped at the
-        range; 0 for an origin inside an obstacle. origins (P, 2), circles (C, 3)."""
-        ox, oy = origins[:, 0:1], origins[:, 1:2]
-        best = np.minimum(self.wall_x - ox * self.inv_dx, self.wall_y - oy * self.inv_dy)
-        np.minimum(best, self.max_range, out=best)
-        np.maximum(best, 0.0, out=best)
-        if len(circles):
-            cx = circles[:, 0] - ox  # (P, C)
-            cy = circles[:, 1] - oy
-            c2 = cx * cx + cy * cy - circles[:, 2] * circles[:, 2]
-            b = cx[:, None, :] * self.dirs[:, 0:1] + cy[:, None, :] * self.dirs[:, 1:2]  # (P, R, C)
-            disc = b * b - c2[:, None, :]
-            t = b - np.sqrt(np.maximum(disc, 0.0))
-            t[(disc < 0) | (t < 0)] = np.inf  # the line misses, or the circle is behind
-            np.minimum(best, t.min(axis=2), out=best)
-            best[(c2 <= 0).any(axis=1)] = 0.0  # origin inside a circle
-        if len(self.polygons):
-            t = self.t0 - (origins @ self.cross_e)[:, None, :] * self.inv  # (P, R, E)
-            u = self.u0 - (origins @ self.cross_d)[:, :, None] * self.inv
-            t[~((t >= 0) & (u >= 0) & (u <= 1))] = np.inf  # misses, and NaN for parallel edges
-            np.minimum(best, t.min(axis=2), out=best)
-            side = origins @ self.normals_t - self.polygons.offsets  # (P, E) > 0 outside that edge
-            best[(np.maximum.reduceat(side, self.polygons.starts, axis=1) <= 0).any(axis=1)] = 0.0
-        return best
+        range; 0 for an origin inside an obstacle or outside the area. origins (P, 2), circles (C, 3)."""
+        p = self.polygons
+        out = np.empty((len(origins), len(self.dirs)))
+        _sweep(np.ascontiguousarray(origins, float), self.dirs, self.max_range, self.size,
+               np.ascontiguousarray(circles, float).reshape(-1, 3), p.edges, p.normals, p.offsets,
+               p.starts, self._ends, p.centres, p.radii, out)
+        return out
 
 
-def _safe_inverse(x: np.ndarray) -> np.ndarray:
-    """1 / x with zeros mapped to a huge finite value of the same sign convention."""
-    return 1.0 / np.where(np.abs(x) < 1e-12, 1e-12, x)
+@numba.njit(cache=True, nogil=True)
+def _sweep(origins, dirs, max_range, size, circles, edges, normals, offsets, starts, ends, centres, radii, out):
+    """Fill `out` (P, R) with the first-hit distance of each ray (see `Sonar.sweep`).
+
+    Circle: o + t d meets |x - c| = r at t = b - sqrt(b^2 - c2), b = (c - o).d,
+    c2 = |c - o|^2 - r^2. Edge a + u e: t = (a - o) x e / (d x e),
+    u = (a - o) x d / (d x e), a hit when t >= 0 and 0 <= u <= 1.
+    """
+    n_rays = dirs.shape[0]
+    for p in range(origins.shape[0]):
+        ox, oy = origins[p, 0], origins[p, 1]
+        for r in range(n_rays):
+            dx, dy = dirs[r, 0], dirs[r, 1]
+            t = max_range
+            if dx > 1e-12:
+                t = min(t, (size - ox) / dx)
+            elif dx < -1e-12:
+                t = min(t, -ox / dx)
+            if dy > 1e-12:
+                t = min(t, (size - oy) / dy)
+            elif dy < -1e-12:
+                t = min(t, -oy / dy)
+            out[p, r] = max(t, 0.0)
+        inside = not (0.0 <= ox <= size and 0.0 <= oy <= size)  # in a wall
+        for c in range(circles.shape[0]):
+            if inside:
+                break
+            cx, cy, rad = circles[c, 0] - ox, circles[c, 1] - oy, circles[c, 2]
+            c2 = cx * cx + cy * cy - rad * rad
+            if c2 <= 0.0:
+                inside = True
+                continue
+            if math.sqrt(cx * cx + cy * cy) - rad > max_range:
+                continue
+            for r in range(n_rays):
+                b = cx * dirs[r, 0] + cy * dirs[r, 1]
+                disc = b * b - c2
+                if b < 0.0 or disc < 0.0:  # behind the origin, or the line misses
+                    continue
+                t = b - math.sqrt(disc)
+                if t < out[p, r]:
+                    out[p, r] = t
+        for k in range(starts.shape[0]):
+            if inside:
+                break
+            ux, uy = ox - centres[k, 0], oy - centres[k, 1]
+            if math.sqrt(ux * ux + uy * uy) - radii[k] > max_range:
+                continue
+            inside = True
+            for e in range(starts[k], ends[k]):
+                if normals[e, 0] * ox + normals[e, 1] * oy - offsets[e] > 0.0:
+                    inside = False
+                ex, ey = edges[e, 2] - edges[e, 0], edges[e, 3] - edges[e, 1]
+                wx, wy = edges[e, 0] - ox, edges[e, 1] - oy
+                for r in range(n_rays):
+                    dx, dy = dirs[r, 0], dirs[r, 1]
+                    denom = dx * ey - dy * ex
+                    if abs(denom) < 1e-12:  # parallel to the edge
+                        continue
+                    t = (wx * ey - wy * ex) / denom
+                    u = (wx * dy - wy * dx) / denom
+                    if t >= 0.0 and 0.0 <= u <= 1.0 and t < out[p, r]:
+                        out[p, r] = t
+        if inside:
+            out[p, :] = 0.0
 
 
 def nearest_surface(

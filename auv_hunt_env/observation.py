@@ -8,12 +8,13 @@ ages and time `t / time_limit`. `ObservationLayout.physical` undoes it.
 
 from __future__ import annotations
 
+import numba
 import numpy as np
 from gymnasium import spaces
 
 from .config import HuntConfig
 
-__all__ = ["ObservationLayout", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS"]
+__all__ = ["ObservationLayout", "fill_pursuer_observations", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS"]
 
 TARGET_COLUMNS = ("found", "caught", "dx", "dy", "vx", "vy", "age")  # pursuers' view of each target
 TEAMMATE_COLUMNS = ("working", "dx", "dy", "vx", "vy")  # pursuers' view of each other AUV
@@ -69,6 +70,7 @@ class ObservationLayout:
             lows.append(lo)
             highs.append(hi)
         self.size = start
+        self.starts = {name: s.start for name, (s, _) in self.parts.items()}
         self.low = np.concatenate(lows).astype(np.float32)
         self.high = np.concatenate(highs).astype(np.float32)
 
@@ -111,3 +113,49 @@ class ObservationLayout:
         if "explored" in d:
             out["explored"] = d["explored"]
         return out
+
+
+def fill_pursuer_observations(out, lay: ObservationLayout, pos, vel, working, rays, found, caught, known_pos,
+                              known_vel, seen_at, coarse, time: float) -> None:
+    """Write every AUV's observation into `out` (A, lay.size) float32 from the
+    world (AUV `pos`, `vel`, `working`, sonar `rays` in metres), the team's
+    knowledge of the targets (`found`, `caught`, `known_pos`, `known_vel`,
+    `seen_at`), the coarse explored map and the time; clipped to the bounds."""
+    start = lay.starts
+    _fill_pursuers(out, pos, vel, working, rays, found, caught, known_pos, known_vel, seen_at,
+                   np.ascontiguousarray(coarse).reshape(-1), time, time / lay.time_limit, 1.0 / lay.size_m,
+                   1.0 / lay.vel_scale, 1.0 / lay.sonar_range, 1.0 / lay.time_limit, start["sonar"],
+                   start["targets"], start["teammates"], start["explored"], start["time"], lay.low, lay.high)
+
+
+@numba.njit(cache=True, nogil=True)
+def _fill_pursuers(out, pos, vel, working, rays, found, caught, kpos, kvel, seen_at, coarse, time, time_frac,
+                   inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates, o_explored, o_time, low, high):
+    n, n_rays, n_targets = pos.shape[0], rays.shape[1], found.shape[0]
+    for i in range(n):
+        row = out[i]
+        px, py = pos[i, 0] * inv_size, pos[i, 1] * inv_size
+        row[0], row[1] = px * 2.0 - 1.0, py * 2.0 - 1.0
+        row[2], row[3] = vel[i, 0] * inv_vs, vel[i, 1] * inv_vs
+        for r in range(n_rays):
+            row[o_sonar + r] = rays[i, r] * inv_range
+        for j in range(n_targets):
+            c = o_targets + 7 * j
+            if found[j]:
+                row[c], row[c + 1] = 1.0, 1.0 if caught[j] else 0.0
+                row[c + 2], row[c + 3] = kpos[j, 0] * inv_size - px, kpos[j, 1] * inv_size - py
+                row[c + 4], row[c + 5] = kvel[j, 0] * inv_vs, kvel[j, 1] * inv_vs
+                row[c + 6] = (time - seen_at[j]) * inv_tl
+            else:
+                row[c:c + 7] = 0.0
+        c = o_mates
+        for k in range(n):
+            if k != i:
+                row[c] = 1.0 if working[k] else 0.0
+                row[c + 1], row[c + 2] = pos[k, 0] * inv_size - px, pos[k, 1] * inv_size - py
+                row[c + 3], row[c + 4] = vel[k, 0] * inv_vs, vel[k, 1] * inv_vs
+                c += 5
+        row[o_explored:o_explored + coarse.shape[0]] = coarse
+        row[o_time] = time_frac
+        for m in range(row.shape[0]):
+            row[m] = min(max(row[m], low[m]), high[m])

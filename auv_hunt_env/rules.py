@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from .config import HuntConfig
@@ -11,13 +12,15 @@ from .config import HuntConfig
 __all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_reward_terms", "target_reward_terms"]
 
 
+@numba.njit(cache=True, nogil=True)
 def encircled(target: np.ndarray, hunters: np.ndarray) -> bool:
     """True when the largest angular gap between the hunters' bearings around
     `target` is below 180 degrees (the target lies inside their hull)."""
-    rel = hunters - target
-    ang = np.sort(np.arctan2(rel[:, 1], rel[:, 0]))
-    gaps = np.diff(ang, append=ang[0] + 2 * math.pi)
-    return bool(gaps.max() < math.pi - 1e-9)
+    ang = np.sort(np.arctan2(hunters[:, 1] - target[1], hunters[:, 0] - target[0]))
+    widest = ang[0] + 2 * math.pi - ang[-1]
+    for m in range(len(ang) - 1):
+        widest = max(widest, ang[m + 1] - ang[m])
+    return widest < math.pi - 1e-9
 
 
 def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=None) -> tuple[np.ndarray, np.ndarray]:
@@ -32,15 +35,23 @@ def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=N
     if d2 is None:
         d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
         d2 = (d * d).sum(axis=2)
-    near = (d2 <= cfg.capture_radius ** 2) & working
-    candidates = free & (near.sum(axis=1) >= cfg.capture_count)
-    surrounded = np.zeros(len(target_pos), bool)
-    if not candidates.any():
-        return np.zeros_like(hold), surrounded
-    for j in np.flatnonzero(candidates):
-        surrounded[j] = encircled(target_pos[j], auv_pos[near[j]])
-    hold = np.where(surrounded, hold + 1, 0)
-    return hold, surrounded & (hold >= cfg.capture_hold_steps)
+    return _capture(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count,
+                    np.asarray(hold), cfg.capture_hold_steps)
+
+
+@numba.njit(cache=True, nogil=True)
+def _capture(d2, working, free, target_pos, auv_pos, radius2, count, hold, hold_steps):
+    """(new hold counts, newly caught mask) of `capture_step`."""
+    new_hold = np.zeros(d2.shape[0], np.int64)
+    caught = np.zeros(d2.shape[0], np.bool_)
+    for j in range(d2.shape[0]):
+        if not free[j]:
+            continue
+        near = np.flatnonzero((d2[j] <= radius2) & working)
+        if len(near) >= count and encircled(target_pos[j], auv_pos[near]):
+            new_hold[j] = hold[j] + 1
+            caught[j] = new_hold[j] >= hold_steps
+    return new_hold, caught
 
 
 def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -56,15 +67,17 @@ def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.ra
 
 
 def pursuer_reward_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float,
-                         contacts: np.ndarray, approach: np.ndarray) -> tuple[dict[str, float], dict[str, np.ndarray]]:
-    """Named reward terms for the pursuers: (team terms shared by all, own terms (A,))."""
+                         contacts: list[float], approach: list[float]) -> tuple[dict[str, float], dict[str, list]]:
+    """Named reward terms for the pursuers: (team terms shared by all, own terms
+    per AUV from its `contacts` (0/1) and `approach` (m) lists)."""
     team = {
         "capture": cfg.reward_capture * n_caught,
         "detection": cfg.reward_detection * n_found,
         "explore": cfg.reward_explore * new_explored,
         "time": cfg.reward_time,
     }
-    own = {"collision": cfg.reward_collision * contacts, "approach": cfg.reward_approach * approach}
+    own = {"collision": [cfg.reward_collision * c for c in contacts],
+           "approach": [cfg.reward_approach * a for a in approach]}
     return team, own
 
 

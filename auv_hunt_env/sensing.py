@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from .config import HuntConfig
 from .geometry import PolygonSet, nearest_surface
 
-__all__ = ["ray_directions", "ExploredMap", "TeamKnowledge"]
+__all__ = ["ray_directions", "pair_offsets", "ExploredMap", "TeamKnowledge"]
 
 
 def ray_directions(n_rays: int) -> np.ndarray:
@@ -17,6 +18,19 @@ def ray_directions(n_rays: int) -> np.ndarray:
     the vehicles are omnidirectional and have no body heading)."""
     a = np.arange(n_rays) * (2 * math.pi / n_rays)
     return np.stack([np.cos(a), np.sin(a)], axis=1)
+
+
+@numba.njit(cache=True, nogil=True)
+def pair_offsets(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """(a[j] - b[i] for every pair (j, i), shape (J, I, 2); their squared lengths (J, I))."""
+    rel = np.empty((a.shape[0], b.shape[0], 2))
+    d2 = np.empty((a.shape[0], b.shape[0]))
+    for j in range(a.shape[0]):
+        for i in range(b.shape[0]):
+            x, y = a[j, 0] - b[i, 0], a[j, 1] - b[i, 1]
+            rel[j, i, 0], rel[j, i, 1] = x, y
+            d2[j, i] = x * x + y * y
+    return rel, d2
 
 
 class ExploredMap:
@@ -63,30 +77,11 @@ class ExploredMap:
     def mark(self, positions: np.ndarray) -> int:
         """Mark cells within range of `positions` (P, 2); returns how many free
         cells became explored."""
-        if not len(positions):
-            return 0
-        base = np.floor(positions * (1.0 / self.cell))
-        np.maximum(base, 0, out=base)
-        np.minimum(base, self.n - 1, out=base)
-        centre = (base + 0.5) * self.cell - positions  # (P, 2) own cell centre relative to the position
-        dx = centre[:, :1] + self._wx  # (P, W)
-        dy = centre[:, 1:] + self._wy
-        ok = dx * dx + dy * dy <= self.range2
-        flat = ((base[:, 1] + self._pad) * self._stride + base[:, 0] + self._pad).astype(np.intp)
-        idx = (flat[:, None] + self._win)[ok]
-        idx = idx[~self._flat[idx]]
-        if not len(idx):
-            return 0
-        if len(positions) > 1:
-            idx = np.unique(idx)
-        self._flat[idx] = True
-        idx = idx[self._free_flat[idx]]
-        if len(idx):
-            self.n_explored += len(idx)
-            self._coarse_explored += np.bincount(self._coarse_of_cell[idx], minlength=len(self._coarse_explored))
-            frac = np.where(self._coarse_free > 0, self._coarse_explored / np.maximum(self._coarse_free, 1), 1.0)
-            self._coarse = frac.astype(np.float32).reshape(self._coarse.shape)
-        return len(idx)
+        new = _mark(np.ascontiguousarray(positions, float), self.cell, self.n, self.range2, self._pad, self._stride,
+                    self._win, self._wx, self._wy, self._flat, self._free_flat, self._coarse_of_cell,
+                    self._coarse_explored, self._coarse_free, self._coarse.reshape(-1))
+        self.n_explored += new
+        return new
 
     @property
     def coverage(self) -> float:
@@ -114,12 +109,50 @@ class TeamKnowledge:
                time: float) -> np.ndarray:
         """Sense targets within range of working AUVs, given squared target-AUV
         distances `d2` (T, A); returns the newly found mask."""
-        self.sensed = ((d2 <= self.range2) & working).any(axis=1)
-        new = self.sensed & ~self.found
-        s = self.sensed
-        if s.any():
-            self.found |= s
-            self.pos[s] = target_pos[s]
-            self.vel[s] = target_vel[s]
-            self.seen_at[s] = time
+        new = np.zeros(len(self.found), bool)
+        _sense_targets(d2, working, self.range2, target_pos, target_vel, time, self.found, self.sensed, self.pos,
+                       self.vel, self.seen_at, new)
         return new
+
+
+@numba.njit(cache=True, nogil=True)
+def _sense_targets(d2, working, range2, target_pos, target_vel, time, found, sensed, pos, vel, seen_at, new):
+    """Targets within range of a working AUV are sensed: refresh what is known of them in place."""
+    for j in range(d2.shape[0]):
+        sensed[j] = False
+        for i in range(d2.shape[1]):
+            if working[i] and d2[j, i] <= range2:
+                sensed[j] = True
+                break
+        if sensed[j]:
+            new[j] = not found[j]
+            found[j] = True
+            pos[j] = target_pos[j]
+            vel[j] = target_vel[j]
+            seen_at[j] = time
+
+
+@numba.njit(cache=True, nogil=True)
+def _mark(positions, cell, n, range2, pad, stride, win, wx, wy, explored, free, coarse_of, coarse_explored,
+          coarse_free, coarse):
+    """Mark the window cells within range of each position in the padded flat
+    grid `explored`; update the coarse counts and fractions; return the number
+    of free cells newly explored."""
+    new = 0
+    for p in range(positions.shape[0]):
+        bx = min(max(math.floor(positions[p, 0] * (1.0 / cell)), 0), n - 1)
+        by = min(max(math.floor(positions[p, 1] * (1.0 / cell)), 0), n - 1)
+        cx = (bx + 0.5) * cell - positions[p, 0]  # own cell centre relative to the position
+        cy = (by + 0.5) * cell - positions[p, 1]
+        base = (by + pad) * stride + bx + pad
+        for w in range(win.shape[0]):
+            dx, dy = cx + wx[w], cy + wy[w]
+            idx = base + win[w]
+            if dx * dx + dy * dy <= range2 and not explored[idx]:
+                explored[idx] = True
+                if free[idx]:
+                    new += 1
+                    k = coarse_of[idx]
+                    coarse_explored[k] += 1
+                    coarse[k] = coarse_explored[k] / coarse_free[k]
+    return new

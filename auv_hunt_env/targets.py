@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import math
 
+import numba
 import numpy as np
 
 from .config import HuntConfig
@@ -16,17 +17,17 @@ REPULSION_RANGE = 5.0  # m: walls and obstacles push targets inside this distanc
 REPULSION_GAIN = 2.0
 
 
+@numba.njit(cache=True, nogil=True)
 def widest_gap_bisector(bearings: np.ndarray) -> float:
     """Angle (rad) bisecting the widest gap between `bearings` (rad)."""
     ang = np.sort(np.mod(bearings, 2 * math.pi))
-    gaps = np.diff(ang, append=ang[0] + 2 * math.pi)
-    k = int(gaps.argmax())
-    return float(ang[k] + gaps[k] / 2)
-
-
-def _unit(v: np.ndarray) -> np.ndarray:
-    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))
-    return np.where(n > 1e-12, v / np.maximum(n, 1e-12), 0.0)
+    best, k = -1.0, 0
+    for m in range(len(ang) - 1):
+        if ang[m + 1] - ang[m] > best:
+            best, k = ang[m + 1] - ang[m], m
+    if ang[0] + 2 * math.pi - ang[-1] > best:  # the gap that wraps around
+        best, k = ang[0] + 2 * math.pi - ang[-1], len(ang) - 1
+    return ang[k] + best / 2
 
 
 class TargetBehaviour:
@@ -54,30 +55,58 @@ class TargetBehaviour:
             self.speed = rng.uniform(0, cfg.target_wander_speed, n)
             self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
         self.step_count += 1
-        # walls and obstacles seen by the sonar push back (inverse distance inside REPULSION_RANGE)
-        near = rays < REPULSION_RANGE  # (T, R)
-        repelled = near.any(axis=1)
-        if repelled.any():
-            push = np.where(near, 1.0 / np.maximum(rays, 1e-3) - 1.0 / REPULSION_RANGE, 0.0)
-            repulsion = -(REPULSION_GAIN * 4.0 / len(ray_dirs)) * (push @ ray_dirs)
+        out = np.empty((n, 2))
+        _demands(self.heading, self.speed, rel, d2, working, rays, ray_dirs, self.range2, cfg.target_speed, out)
+        return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _unit2(x: float, y: float) -> tuple[float, float]:
+    n = math.sqrt(x * x + y * y)
+    return (x / n, y / n) if n > 1e-12 else (0.0, 0.0)
+
+
+@numba.njit(cache=True, nogil=True)
+def _demands(heading, speed, rel, d2, working, rays, dirs, range2, flee_speed, out):
+    """Fill `out` (T, 2) with each target's velocity demand; a wandering target
+    that is repelled turns its `heading` (updated in place) away.
+
+    Flee: along the inverse-square-weighted sum of the target-minus-AUV vectors
+    of the AUVs it senses, averaged with the bisector of the widest gap between
+    them when it senses two or more. Sonar repulsion: each ray shorter than
+    REPULSION_RANGE pushes back by (1/d - 1/REPULSION_RANGE).
+    """
+    n_auvs, n_rays = d2.shape[1], dirs.shape[0]
+    gain = REPULSION_GAIN * 4.0 / n_rays
+    for j in range(d2.shape[0]):
+        rx = ry = 0.0
+        repelled = False
+        for r in range(n_rays):
+            if rays[j, r] < REPULSION_RANGE:
+                repelled = True
+                push = 1.0 / max(rays[j, r], 1e-3) - 1.0 / REPULSION_RANGE
+                rx -= gain * push * dirs[r, 0]
+                ry -= gain * push * dirs[r, 1]
+        fx = fy = 0.0
+        sensed = np.empty(n_auvs)  # bearings target -> sensed AUV
+        n_sensed = 0
+        for i in range(n_auvs):
+            if working[i] and d2[j, i] <= range2:
+                w = 1.0 / max(d2[j, i], 1e-9)
+                fx += rel[j, i, 0] * w
+                fy += rel[j, i, 1] * w
+                sensed[n_sensed] = math.atan2(-rel[j, i, 1], -rel[j, i, 0])
+                n_sensed += 1
+        if n_sensed:
+            dx, dy = _unit2(fx, fy)
+            if n_sensed >= 2:
+                b = widest_gap_bisector(sensed[:n_sensed])
+                dx, dy = _unit2(0.5 * dx + 0.5 * math.cos(b), 0.5 * dy + 0.5 * math.sin(b))
+            s = flee_speed
         else:
-            repulsion = 0.0
-        sensed = (d2 <= self.range2) & working
-        fleeing = sensed.any(axis=1)
-        wander = np.stack([np.cos(self.heading), np.sin(self.heading)], axis=1)
-        if fleeing.any():
-            flee = _unit((rel * (sensed / np.maximum(d2, 1e-9))[..., None]).sum(axis=1))
-            for j in np.flatnonzero(sensed.sum(axis=1) >= 2):
-                r = -rel[j, sensed[j]]  # target -> AUV
-                b = widest_gap_bisector(np.arctan2(r[:, 1], r[:, 0]))
-                flee[j] = _unit(0.5 * flee[j] + 0.5 * np.array([math.cos(b), math.sin(b)]))
-            direction = np.where(fleeing[:, None], flee, wander)
-            speed = np.where(fleeing, cfg.target_speed, self.speed)
-        else:
-            direction, speed = wander, self.speed
-        if repelled.any():
-            direction = _unit(direction + repulsion)
-            # a wandering target turns away from what repels it instead of pushing into it
-            turned = ~fleeing & repelled
-            self.heading = np.where(turned, np.arctan2(direction[:, 1], direction[:, 0]), self.heading)
-        return direction * speed[:, None]
+            dx, dy, s = math.cos(heading[j]), math.sin(heading[j]), speed[j]
+        if repelled:
+            dx, dy = _unit2(dx + rx, dy + ry)
+            if not n_sensed:  # a wandering target turns away from what repels it instead of pushing into it
+                heading[j] = math.atan2(dy, dx)
+        out[j, 0], out[j, 1] = dx * s, dy * s

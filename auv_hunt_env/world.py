@@ -96,6 +96,7 @@ class World:
         self.thrust = np.zeros_like(self.pos)  # water-relative velocity of each body
         self.max_dv = np.r_[np.full(n_a, self.auv_dv), np.full(cfg.n_targets, self.target_dv)]
         self.moving = np.ones(len(self.bodies), bool)  # working AUVs and free targets
+        self.n_working, self.n_free_targets = n_a, cfg.n_targets
         self._controls = [_controller(b) for b in self.bodies]
         self._readers = [_state_reader(b) for b in self.bodies]
         self._live = [(i, *c) for i, c in enumerate(self._controls)]
@@ -207,6 +208,8 @@ class World:
         self._freeze(self.n_auvs + j, TARGET)
 
     def _freeze(self, k: int, kind: int) -> None:
+        if not self.moving[k]:
+            return
         body = self.bodies[k]
         body.velocity = (0.0, 0.0)
         body.body_type = pymunk.Body.STATIC
@@ -214,6 +217,10 @@ class World:
             shape.collision_type = kind
         self.space.reindex_shapes_for_body(body)
         self.moving[k] = False
+        if k < self.n_auvs:
+            self.n_working -= 1
+        else:
+            self.n_free_targets -= 1
         self.thrust[k] = 0.0
         self.vel[k] = 0.0
         self._live = [(i, *c) for i, c in enumerate(self._controls) if self.moving[i]]
@@ -221,14 +228,13 @@ class World:
     # geometry for sensing -----------------------------------------------
     def obstacle_circles(self) -> np.ndarray:
         """(C, 3) every circular obstacle now: static, moving, broken AUVs."""
-        parts = [self.layout.circles]
-        if len(self.dyn_state):
-            parts.append(self.dyn_state[:, :3])
+        if self.n_working == self.n_auvs and not self.dyn_bodies:
+            return self.layout.circles
+        parts = [self.layout.circles, self.dyn_state[:, :3]]
         broken = ~self.auv_working
         if broken.any():
-            r = np.full((int(broken.sum()), 1), self.cfg.auv_radius)
-            parts.append(np.hstack([self.auv_pos[broken], r]))
-        return np.concatenate(parts) if len(parts) > 1 else parts[0]
+            parts.append(np.hstack([self.auv_pos[broken], np.full((int(broken.sum()), 1), self.cfg.auv_radius)]))
+        return np.concatenate(parts)
 
 
 def _ramp(v0: np.ndarray, target: np.ndarray, dv: np.ndarray, steps: int) -> np.ndarray:

@@ -4,7 +4,8 @@
 
 Prints the median over `--runs` interleaved runs of:
 - env: `auv_hunt_env.parallel_env(scenario)` stepped with random actions;
-- floor: the same pymunk stepping (`World.step`) and sonar sweep (`Sonar.sweep`
+- floor: the same pymunk stepping (`World.step`, replaying the velocity
+  commands the env gave its world in that run) and sonar sweep (`Sonar.sweep`
   for every body) on the same layout, without anything else of the env;
 - mpe2: `mpe2.simple_tag_v3.parallel_env(num_adversaries=6, num_good=2,
   num_obstacles=5)` with random actions, if mpe2 is installed.
@@ -15,8 +16,6 @@ from __future__ import annotations
 import argparse
 import statistics
 import time
-
-import numpy as np
 
 import auv_hunt_env
 from auv_hunt_env.geometry import Sonar
@@ -30,32 +29,51 @@ def _random_actions(spaces: dict, n: int, seed: int) -> list[dict]:
     return [{a: s.sample() for a, s in spaces.items()} for _ in range(n)]
 
 
-def env_rate(scenario: str, steps: int, seed: int) -> float:
+def env_rate(scenario: str, steps: int, seed: int) -> tuple[float, list]:
+    """Steps/s of the env with random actions, and the (layout, commands) of each
+    episode its world ran, for the floor to replay."""
     env = auv_hunt_env.parallel_env(scenario, collision="penalty")
     env.reset(seed=seed)
     actions = _random_actions({a: env.action_space(a) for a in env.possible_agents}, 256, seed)
+    episodes = [(env.layout, [])]
+    real_step = World.step
+
+    def recording_step(world, auv_cmd, target_cmd):
+        episodes[-1][1].append((auv_cmd, target_cmd))
+        return real_step(world, auv_cmd, target_cmd)
+
     start = time.perf_counter()
     for i in range(steps):
         if not env.agents:
             env.reset()
         env.step(actions[i % 256])
-    return steps / (time.perf_counter() - start)
+    rate = steps / (time.perf_counter() - start)
+    env.reset(seed=seed)  # the same run again, recording what the world was asked to do (untimed)
+    World.step = recording_step
+    try:
+        for i in range(steps):
+            if not env.agents:
+                env.reset()
+                episodes.append((env.layout, []))
+            env.step(actions[i % 256])
+    finally:
+        World.step = real_step
+    return rate, episodes
 
 
-def floor_rate(scenario: str, steps: int, seed: int) -> float:
-    env = auv_hunt_env.parallel_env(scenario, collision="penalty")
-    env.reset(seed=seed)
-    cfg, layout, polys = env.config, env.layout, env.polys
-    world = World(cfg, layout)
-    sonar = Sonar(ray_directions(cfg.n_rays), cfg.sensing_range, polys, cfg.area_size)
-    rng = np.random.default_rng(seed)
-    cmds = rng.uniform(-1, 1, (256, cfg.n_auvs + cfg.n_targets, 2)) * 0.7 * cfg.auv_speed
-    start = time.perf_counter()
-    for i in range(steps):
-        c = cmds[i % 256]
-        world.step(c[: cfg.n_auvs], c[cfg.n_auvs:])
-        sonar.sweep(world.pos, world.obstacle_circles())
-    return steps / (time.perf_counter() - start)
+def floor_rate(config, episodes: list) -> float:
+    """Steps/s of `World.step` replaying the recorded commands plus one sonar sweep per step."""
+    elapsed, steps = 0.0, 0
+    for layout, commands in episodes:
+        world = World(config, layout)
+        sonar = Sonar(ray_directions(config.n_rays), config.sensing_range, layout.polys, config.area_size)
+        start = time.perf_counter()
+        for auv_cmd, target_cmd in commands:
+            world.step(auv_cmd, target_cmd)
+            sonar.sweep(world.pos, world.obstacle_circles())
+        elapsed += time.perf_counter() - start
+        steps += len(commands)
+    return steps / elapsed
 
 
 def mpe2_rate(steps: int, seed: int) -> float | None:
@@ -84,8 +102,10 @@ def main(argv: list[str] | None = None) -> dict[str, float | None]:
         p.error("--runs must be >= 1")
     rates: dict[str, list[float]] = {"env": [], "floor": [], "mpe2": []}
     for run in range(args.runs):
-        rates["env"].append(env_rate(args.scenario, args.steps, run))
-        rates["floor"].append(floor_rate(args.scenario, args.steps, run))
+        rate, episodes = env_rate(args.scenario, args.steps, run)
+        rates["env"].append(rate)
+        rates["floor"].append(floor_rate(auv_hunt_env.parallel_env(args.scenario, collision="penalty").config,
+                                         episodes))
         m = mpe2_rate(args.steps, run)
         if m is not None:
             rates["mpe2"].append(m)
