@@ -303,7 +303,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             for name in self.agents:
                 if name[0] == "a":
                     i = index[name]
-                    own_i = {k: c[i] for k, c in own.items()}
+                    own_i = own[i]
                     rewards[name] = team_total + sum(own_i.values())
                     terms[name] = end_all or (broken_now is not None and broken_now[i])
                     truncs[name] = timeout

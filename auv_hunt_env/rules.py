@@ -67,17 +67,17 @@ def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.ra
 
 
 def pursuer_reward_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float,
-                         contacts: list[float], approach: list[float]) -> tuple[dict[str, float], dict[str, list]]:
-    """Named reward terms for the pursuers: (team terms shared by all, own terms
-    per AUV from its `contacts` (0/1) and `approach` (m) lists)."""
+                         contacts: list[float], approach: list[float]) -> tuple[dict[str, float], list[dict]]:
+    """Named reward terms for the pursuers: (team terms shared by all, each AUV's
+    own terms from its `contacts` (0/1) and `approach` (m) entries)."""
     team = {
         "capture": cfg.reward_capture * n_caught,
         "detection": cfg.reward_detection * n_found,
         "explore": cfg.reward_explore * new_explored,
         "time": cfg.reward_time,
     }
-    own = {"collision": [cfg.reward_collision * c for c in contacts],
-           "approach": [cfg.reward_approach * a for a in approach]}
+    wc, wa = cfg.reward_collision, cfg.reward_approach
+    own = [{"collision": wc * c, "approach": wa * a} for c, a in zip(contacts, approach)]
     return team, own
 
 
