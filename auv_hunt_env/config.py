@@ -159,6 +159,17 @@ class HuntConfig:
         return (n, n) if isinstance(n, int) else (int(n[0]), int(n[1]))
 
 
+_dataclass_init = HuntConfig.__init__
+
+
+def _checked_init(self, *args: Any, **kwargs: Any) -> None:
+    _check_names(kwargs)  # ValueError naming the field, not the dataclass's TypeError
+    _dataclass_init(self, *args, **kwargs)
+
+
+HuntConfig.__init__ = _checked_init
+
+
 # validation ---------------------------------------------------------------
 
 

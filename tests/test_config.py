@@ -86,6 +86,8 @@ def test_choice_fields(field, bad):
 def test_unknown_field():
     with pytest.raises(ValueError, match="bogus"):
         HuntConfig().replace(bogus=1)
+    with pytest.raises(ValueError, match="unknown HuntConfig field.*bogus"):
+        HuntConfig(bogus=1)
     with pytest.raises(ValueError, match="bogus"):
         auv_hunt_env.parallel_env("one_target", bogus=1)
     with pytest.raises(ValueError, match="bogus"):
