@@ -89,6 +89,7 @@ class HuntConfig:
     n_rays: int = 16
     explore_cell: float = 2.0
     map_cells: int = 12  # coarse explored map in the observation: map_cells x map_cells
+    comm_range: float | None = None  # None: global, instant sharing; else multi-hop links of at most this length
     # rules
     capture_radius: float = 5.0
     capture_count: int = 4
@@ -284,6 +285,8 @@ def _validate(c: HuntConfig) -> None:
     _int("n_rays", c.n_rays, 1, 360)
     _real("explore_cell", c.explore_cell, c.area_size / 1000, c.area_size / 4)
     _int("map_cells", c.map_cells, 1, 64)
+    if c.comm_range is not None:
+        _real("comm_range", c.comm_range, 0.0, c.area_size * 1.5, open_lo=True)
     if c.sensing_range / c.explore_cell > 100:  # bounds the explored-map window marked per AUV and step
         raise ValueError(f"explore_cell must be >= sensing_range / 100 = {c.sensing_range / 100} m, "
                          f"got {c.explore_cell!r}")

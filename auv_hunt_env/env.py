@@ -17,7 +17,7 @@ from .layout import Layout, make_layout
 from .observation import ObservationLayout, fill_pursuer_observations
 from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
 from .scenarios import make_scenario
-from .sensing import ExploredMap, TeamKnowledge, pair_offsets, ray_directions
+from .sensing import ExploredMap, TeamKnowledge, comm_groups, pair_offsets, ray_directions
 from .targets import TargetBehaviour
 from .world import World
 
@@ -201,8 +201,9 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.world = World(cfg, self.layout)
         self.polys = self.layout.polys
         self.sonar = Sonar(self._ray_dirs, cfg.sensing_range, self.polys, cfg.area_size)
-        self.explored = ExploredMap(cfg, self.layout.circles, self.polys)
-        self.knowledge = TeamKnowledge(cfg.n_targets, cfg.sensing_range)
+        self._comm_range = math.inf if cfg.comm_range is None else float(cfg.comm_range)
+        self.explored = ExploredMap(cfg, self.layout.circles, self.polys, 0 if cfg.comm_range is None else cfg.n_auvs)
+        self.knowledge = TeamKnowledge(cfg.n_auvs, cfg.n_targets, cfg.sensing_range)
         self.targets = TargetBehaviour(cfg)
         self.targets.reset(rng)
         self.hold = np.zeros(cfg.n_targets, int)
@@ -211,9 +212,11 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.n_breakdowns = 0
         self.caught_at = np.full(cfg.n_targets, np.nan)
         self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
+        self.groups = np.zeros(cfg.n_auvs, np.intp)
         self._sense()
-        self.explored.mark(self.world.auv_pos)
-        self.knowledge.update(self._d2, self.world.auv_working, self.world.target_pos, self.world.target_vel, 0.0)
+        self._mark_explored()
+        self.knowledge.update(self._d2, self.world.auv_working, self.world.target_pos, self.world.target_vel, 0.0,
+                              self.groups)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
         self.agents = self.possible_agents[:]
@@ -233,10 +236,19 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         return obs, infos
 
     def _sense(self) -> None:
-        """One sonar sweep for every body and the target-AUV geometry."""
+        """One sonar sweep for every body, the target-AUV geometry and the communication groups."""
         w = self.world
+        self._previous_groups, self.groups = self.groups, comm_groups(w.auv_pos, w.auv_working, self._comm_range)
         self._rays = self.sonar.sweep(w.pos, w.obstacle_circles())  # (A + T, R) metres
         self._rel, self._d2 = pair_offsets(w.target_pos, w.auv_pos)  # (T, A, 2) target minus AUV; (T, A) squared
+
+    def _mark_explored(self) -> int:
+        """Mark what the working AUVs sense on the team's map (and each AUV's
+        view, with a finite communication range); returns the new free cells."""
+        w = self.world
+        if self.explored.n_views:
+            self.explored.mark_views(w.auv_pos, w.auv_working, self.groups, self._previous_groups)
+        return self.explored.mark(w.auv_pos if self.n_breakdowns == 0 else w.auv_pos[w.auv_working])
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
@@ -268,8 +280,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 self.events.append((t, "breakdown", i))
                 self.n_breakdowns += 1
         self._sense()
-        new_cells = self.explored.mark(w.auv_pos if self.n_breakdowns == 0 else w.auv_pos[w.auv_working])
-        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t).tolist()
+        new_cells = self._mark_explored()
+        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t, self.groups).tolist()
         n_found = sum(new_found)
         if n_found:
             self.events += [(t, "found", j) for j, new in enumerate(new_found) if new]
@@ -423,8 +435,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         w, kn = self.world, self.knowledge
         out = np.empty((self.config.n_auvs, self._layouts["pursuers"].size), np.float32)
         fill_pursuer_observations(out, self._layouts["pursuers"], w.auv_pos, w.auv_vel, w.auv_working,
-                                  self._rays, kn.found, ~w.target_free, kn.pos, kn.vel, kn.seen_at,
-                                  self.explored.coarse, w.time)
+                                  self._rays, kn.known, ~w.target_free, kn.pos, kn.vel, kn.seen_at,
+                                  self.explored.coarse_views(), self.groups, w.time)
         return out
 
     def _target_observations(self) -> np.ndarray:
@@ -462,11 +474,10 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         """(A,) distance from each AUV to its nearest found, free target (inf if none)."""
         if self.config.reward_approach == 0:
             return np.zeros(self.config.n_auvs)
-        known = self.knowledge.found & self.world.target_free
-        if not known.any():
-            return np.full(self.config.n_auvs, np.inf)
-        d = np.linalg.norm(self.world.auv_pos[:, None] - self.knowledge.pos[known][None], axis=2)
-        return d.min(axis=1)
+        kn = self.knowledge
+        known = kn.known & self.world.target_free  # (A, T)
+        d = np.linalg.norm(self.world.auv_pos[:, None] - kn.pos, axis=2)
+        return np.where(known, d, np.inf).min(axis=1)
 
     # state ------------------------------------------------------------------
     def _make_state_space(self) -> spaces.Box:

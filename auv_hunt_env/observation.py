@@ -115,23 +115,25 @@ class ObservationLayout:
         return out
 
 
-def fill_pursuer_observations(out, lay: ObservationLayout, pos, vel, working, rays, found, caught, known_pos,
-                              known_vel, seen_at, coarse, time: float) -> None:
+def fill_pursuer_observations(out, lay: ObservationLayout, pos, vel, working, rays, known, caught, known_pos,
+                              known_vel, seen_at, coarse_views, groups, time: float) -> None:
     """Write every AUV's observation into `out` (A, lay.size) float32 from the
-    world (AUV `pos`, `vel`, `working`, sonar `rays` in metres), the team's
-    knowledge of the targets (`found`, `caught`, `known_pos`, `known_vel`,
-    `seen_at`), the coarse explored map and the time; clipped to the bounds."""
+    world (AUV `pos`, `vel`, `working`, sonar `rays` in metres), what each AUV
+    knows of the targets (`known`, `known_pos`, `known_vel`, `seen_at`, per AUV;
+    `caught` per target), the coarse explored map each AUV sees (one row per
+    AUV, or one shared row) and the communication `groups` (teammates outside
+    an AUV's group read as zeros); clipped to the bounds."""
     start = lay.starts
-    _fill_pursuers(out, pos, vel, working, rays, found, caught, known_pos, known_vel, seen_at,
-                   np.ascontiguousarray(coarse).reshape(-1), time, time / lay.time_limit, 1.0 / lay.size_m,
-                   1.0 / lay.vel_scale, 1.0 / lay.sonar_range, 1.0 / lay.time_limit, start["sonar"],
-                   start["targets"], start["teammates"], start["explored"], start["time"], lay.low, lay.high)
+    _fill_pursuers(out, pos, vel, working, rays, known, caught, known_pos, known_vel, seen_at, coarse_views, groups,
+                   time, time / lay.time_limit, 1.0 / lay.size_m, 1.0 / lay.vel_scale, 1.0 / lay.sonar_range,
+                   1.0 / lay.time_limit, start["sonar"], start["targets"], start["teammates"], start["explored"],
+                   start["time"], lay.low, lay.high)
 
 
 @numba.njit(cache=True, nogil=True)
-def _fill_pursuers(out, pos, vel, working, rays, found, caught, kpos, kvel, seen_at, coarse, time, time_frac,
+def _fill_pursuers(out, pos, vel, working, rays, known, caught, kpos, kvel, seen_at, coarse, groups, time, time_frac,
                    inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates, o_explored, o_time, low, high):
-    n, n_rays, n_targets = pos.shape[0], rays.shape[1], found.shape[0]
+    n, n_rays, n_targets = pos.shape[0], rays.shape[1], caught.shape[0]
     for i in range(n):
         row = out[i]
         px, py = pos[i, 0] * inv_size, pos[i, 1] * inv_size
@@ -141,21 +143,26 @@ def _fill_pursuers(out, pos, vel, working, rays, found, caught, kpos, kvel, seen
             row[o_sonar + r] = rays[i, r] * inv_range
         for j in range(n_targets):
             c = o_targets + 7 * j
-            if found[j]:
+            if known[i, j]:
                 row[c], row[c + 1] = 1.0, 1.0 if caught[j] else 0.0
-                row[c + 2], row[c + 3] = kpos[j, 0] * inv_size - px, kpos[j, 1] * inv_size - py
-                row[c + 4], row[c + 5] = kvel[j, 0] * inv_vs, kvel[j, 1] * inv_vs
-                row[c + 6] = (time - seen_at[j]) * inv_tl
+                row[c + 2], row[c + 3] = kpos[i, j, 0] * inv_size - px, kpos[i, j, 1] * inv_size - py
+                row[c + 4], row[c + 5] = kvel[i, j, 0] * inv_vs, kvel[i, j, 1] * inv_vs
+                row[c + 6] = (time - seen_at[i, j]) * inv_tl
             else:
                 row[c:c + 7] = 0.0
         c = o_mates
         for k in range(n):
-            if k != i:
+            if k == i:
+                continue
+            if groups[k] == groups[i]:
                 row[c] = 1.0 if working[k] else 0.0
                 row[c + 1], row[c + 2] = pos[k, 0] * inv_size - px, pos[k, 1] * inv_size - py
                 row[c + 3], row[c + 4] = vel[k, 0] * inv_vs, vel[k, 1] * inv_vs
-                c += 5
-        row[o_explored:o_explored + coarse.shape[0]] = coarse
+            else:
+                row[c:c + 5] = 0.0
+            c += 5
+        view = coarse[min(i, coarse.shape[0] - 1)]
+        row[o_explored:o_explored + view.shape[0]] = view
         row[o_time] = time_frac
         for m in range(row.shape[0]):
             row[m] = min(max(row[m], low[m]), high[m])

@@ -33,12 +33,42 @@ def pair_offsets(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
     return rel, d2
 
 
+@numba.njit(cache=True, nogil=True)
+def comm_groups(pos: np.ndarray, working: np.ndarray, comm_range: float) -> np.ndarray:
+    """(A,) label of each AUV's communication group: working AUVs linked by
+    chains of hops of at most `comm_range` (inf: one group of every AUV) share a
+    label, the smallest index in the group; a broken AUV is alone."""
+    n = pos.shape[0]
+    label = np.arange(n)
+    if comm_range == np.inf:
+        label[:] = 0
+        return label
+    r2 = comm_range * comm_range
+    for i in range(n):  # flood fill from the lowest unlabelled working AUV
+        if not working[i] or label[i] != i:
+            continue
+        stack = [i]
+        while stack:
+            k = stack.pop()
+            for m in range(i + 1, n):
+                if working[m] and label[m] == m and m != k:
+                    dx, dy = pos[m, 0] - pos[k, 0], pos[m, 1] - pos[k, 1]
+                    if dx * dx + dy * dy <= r2:
+                        label[m] = i
+                        stack.append(m)
+    return label
+
+
 class ExploredMap:
     """Fine explored-area grid: a cell is explored once a working AUV has been
     within the sonar range of its centre. Cells whose centre lies inside a
-    static obstacle are not part of the area `A`."""
+    static obstacle are not part of the area `A`.
 
-    def __init__(self, cfg: HuntConfig, circles: np.ndarray, polys: PolygonSet):
+    With `n_views` (a finite communication range), each AUV also keeps its own
+    view: the cells explored by its communication group, merged when groups join.
+    """
+
+    def __init__(self, cfg: HuntConfig, circles: np.ndarray, polys: PolygonSet, n_views: int = 0):
         self.cell = cfg.explore_cell
         self.n = math.ceil(cfg.area_size / self.cell)
         centres_1d = (np.arange(self.n) + 0.5) * self.cell
@@ -73,6 +103,11 @@ class ExploredMap:
         self._coarse_free = np.bincount(self._coarse_of_cell[self._free_flat], minlength=m * m)
         self._coarse_explored = np.zeros(m * m, np.int64)
         self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
+        self.n_views = n_views
+        if n_views:
+            self._view_flat = np.zeros((n_views, len(self._flat)), bool)
+            self._view_counts = np.zeros((n_views, m * m), np.int64)
+            self._view_coarse = np.repeat(self._coarse.reshape(1, -1), n_views, axis=0)
 
     def mark(self, positions: np.ndarray) -> int:
         """Mark cells within range of `positions` (P, 2); returns how many free
@@ -82,6 +117,21 @@ class ExploredMap:
                     self._coarse_explored, self._coarse_free, self._coarse.reshape(-1))
         self.n_explored += new
         return new
+
+    def mark_views(self, positions: np.ndarray, working: np.ndarray, groups: np.ndarray,
+                   previous_groups: np.ndarray) -> None:
+        """Update every AUV's view (`n_views` AUVs): groups that joined since
+        `previous_groups` pool their views, then each working AUV's cells within
+        range land in the views of its whole group."""
+        args = (self._view_flat, self._free_flat, self._coarse_of_cell, self._view_counts, self._coarse_free,
+                self._view_coarse)
+        _merge_views(groups, previous_groups, *args)
+        _mark_views(np.ascontiguousarray(positions, float), working, groups, self.cell, self.n, self.range2,
+                    self._pad, self._stride, self._win, self._wx, self._wy, *args)
+
+    def coarse_views(self) -> np.ndarray:
+        """(n_views or 1, map_cells**2) coarse explored fractions each AUV sees (one shared row without views)."""
+        return self._view_coarse if self.n_views else self._coarse.reshape(1, -1)
 
     @property
     def coverage(self) -> float:
@@ -95,41 +145,70 @@ class ExploredMap:
 
 
 class TeamKnowledge:
-    """What the pursuer team knows about the targets (global, instant sharing)."""
+    """What each AUV knows about the targets. An AUV senses the targets within
+    `sensing_range`; its communication group (all AUVs by default: global,
+    instant sharing) shares the latest information of each target.
 
-    def __init__(self, n_targets: int, sensing_range: float):
+    `found` (T,): sensed by some AUV at least once; `sensed` (T,): sensed now.
+    Per AUV: `known` (A, T), last `pos` and `vel` (A, T, 2), `seen_at` (A, T)."""
+
+    def __init__(self, n_auvs: int, n_targets: int, sensing_range: float):
         self.range2 = sensing_range * sensing_range
         self.found = np.zeros(n_targets, bool)
         self.sensed = np.zeros(n_targets, bool)
-        self.pos = np.zeros((n_targets, 2))
-        self.vel = np.zeros((n_targets, 2))
-        self.seen_at = np.zeros(n_targets)
+        self.known = np.zeros((n_auvs, n_targets), bool)
+        self.pos = np.zeros((n_auvs, n_targets, 2))
+        self.vel = np.zeros((n_auvs, n_targets, 2))
+        self.seen_at = np.zeros((n_auvs, n_targets))
 
     def update(self, d2: np.ndarray, working: np.ndarray, target_pos: np.ndarray, target_vel: np.ndarray,
-               time: float) -> np.ndarray:
+               time: float, groups: np.ndarray) -> np.ndarray:
         """Sense targets within range of working AUVs, given squared target-AUV
-        distances `d2` (T, A); returns the newly found mask."""
+        distances `d2` (T, A), then share within the communication `groups`
+        (A,); returns the newly found mask."""
         new = np.zeros(len(self.found), bool)
-        _sense_targets(d2, working, self.range2, target_pos, target_vel, time, self.found, self.sensed, self.pos,
-                       self.vel, self.seen_at, new)
+        _sense_targets(d2, working, self.range2, target_pos, target_vel, time, groups, self.found, self.sensed,
+                       self.known, self.pos, self.vel, self.seen_at, new)
         return new
 
 
 @numba.njit(cache=True, nogil=True)
-def _sense_targets(d2, working, range2, target_pos, target_vel, time, found, sensed, pos, vel, seen_at, new):
-    """Targets within range of a working AUV are sensed: refresh what is known of them in place."""
-    for j in range(d2.shape[0]):
+def _sense_targets(d2, working, range2, target_pos, target_vel, time, groups, found, sensed, known, pos, vel,
+                   seen_at, new):
+    """`TeamKnowledge.update` in place: each AUV's own sightings, then every
+    member of a group takes the group's latest information of each target."""
+    n_targets, n_auvs = d2.shape
+    for j in range(n_targets):
         sensed[j] = False
-        for i in range(d2.shape[1]):
+        for i in range(n_auvs):
             if working[i] and d2[j, i] <= range2:
                 sensed[j] = True
-                break
+                known[i, j] = True
+                pos[i, j] = target_pos[j]
+                vel[i, j] = target_vel[j]
+                seen_at[i, j] = time
         if sensed[j]:
             new[j] = not found[j]
             found[j] = True
-            pos[j] = target_pos[j]
-            vel[j] = target_vel[j]
-            seen_at[j] = time
+        for i in range(n_auvs):
+            best = -1
+            for k in range(n_auvs):
+                if groups[k] == groups[i] and known[k, j] and (best < 0 or seen_at[k, j] > seen_at[best, j]):
+                    best = k
+            if best >= 0 and best != i:
+                known[i, j] = True
+                pos[i, j] = pos[best, j]
+                vel[i, j] = vel[best, j]
+                seen_at[i, j] = seen_at[best, j]
+
+
+@numba.njit(cache=True, nogil=True)
+def _window(position, cell, n, pad, stride):
+    """(x, y) of the centre of the cell holding `position`, relative to it, and
+    that cell's flat index in the padded grid."""
+    bx = min(max(math.floor(position[0] * (1.0 / cell)), 0), n - 1)
+    by = min(max(math.floor(position[1] * (1.0 / cell)), 0), n - 1)
+    return (bx + 0.5) * cell - position[0], (by + 0.5) * cell - position[1], (by + pad) * stride + bx + pad
 
 
 @numba.njit(cache=True, nogil=True)
@@ -140,11 +219,7 @@ def _mark(positions, cell, n, range2, pad, stride, win, wx, wy, explored, free, 
     of free cells newly explored."""
     new = 0
     for p in range(positions.shape[0]):
-        bx = min(max(math.floor(positions[p, 0] * (1.0 / cell)), 0), n - 1)
-        by = min(max(math.floor(positions[p, 1] * (1.0 / cell)), 0), n - 1)
-        cx = (bx + 0.5) * cell - positions[p, 0]  # own cell centre relative to the position
-        cy = (by + 0.5) * cell - positions[p, 1]
-        base = (by + pad) * stride + bx + pad
+        cx, cy, base = _window(positions[p], cell, n, pad, stride)
         for w in range(win.shape[0]):
             dx, dy = cx + wx[w], cy + wy[w]
             idx = base + win[w]
@@ -156,3 +231,47 @@ def _mark(positions, cell, n, range2, pad, stride, win, wx, wy, explored, free, 
                     coarse_explored[k] += 1
                     coarse[k] = coarse_explored[k] / coarse_free[k]
     return new
+
+
+@numba.njit(cache=True, nogil=True)
+def _set_view(k, idx, views, free, coarse_of, counts, coarse_free, coarse):
+    """Mark cell `idx` in view `k` (with its coarse count) if it is not yet."""
+    if not views[k, idx]:
+        views[k, idx] = True
+        if free[idx]:
+            c = coarse_of[idx]
+            counts[k, c] += 1
+            coarse[k, c] = counts[k, c] / coarse_free[c]
+
+
+@numba.njit(cache=True, nogil=True)
+def _merge_views(groups, previous, views, free, coarse_of, counts, coarse_free, coarse):
+    """Pool the views of each group whose members were in different groups before."""
+    n = groups.shape[0]
+    for g in range(n):
+        members = np.flatnonzero(groups == g)
+        if len(members) < 2 or (previous[members] == previous[members[0]]).all():
+            continue
+        for idx in range(views.shape[1]):
+            seen = False
+            for k in members:
+                seen = seen or views[k, idx]
+            if seen:
+                for k in members:
+                    _set_view(k, idx, views, free, coarse_of, counts, coarse_free, coarse)
+
+
+@numba.njit(cache=True, nogil=True)
+def _mark_views(positions, working, groups, cell, n, range2, pad, stride, win, wx, wy, views, free, coarse_of,
+                counts, coarse_free, coarse):
+    """`_mark` for views: each working AUV's cells go to every member of its group."""
+    for p in range(positions.shape[0]):
+        if not working[p]:
+            continue
+        members = np.flatnonzero(groups == groups[p])
+        cx, cy, base = _window(positions[p], cell, n, pad, stride)
+        for w in range(win.shape[0]):
+            dx, dy = cx + wx[w], cy + wy[w]
+            if dx * dx + dy * dy <= range2 and not views[p, base + win[w]]:
+                for k in members:
+                    _set_view(k, base + win[w], views, free, coarse_of, counts, coarse_free, coarse)
