@@ -87,6 +87,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     velocity), the coarse explored map (fraction explored per cell), time.
     Targets: own position and velocity, sonar, per AUV (sensed, relative
     position, velocity; zeros unless within `target_sensing_range`), time.
+    With a finite `comm_range`, each AUV's targets and explored map are what its
+    communication group knows, and teammates outside the group read as zeros.
 
     ## Rewards
     Pursuers (each agent): team terms `capture` (`reward_capture` per target
