@@ -1,4 +1,4 @@
-"""Potential-field primitives (pure, vectorised over the team).
+"""Potential-field primitives (pure, over the whole team).
 
 The three degrees of the paper (Applied Sciences 8(6) 973, 2018), eqs. 4-11, as read in SPEC 6.1:
 
@@ -16,17 +16,22 @@ Each degree becomes a per-AUV push with the bounded gain `gain(H)`.
 Obstacles: Ge & Cui (2000) repulsion from sonar rays with a normalised
 goal-distance factor, a short-range AUV-AUV repulsion, and a hard velocity
 filter that never lets an AUV approach a sensed surface below a margin.
+
+The per-AUV loops run in the numba kernels of `kernels.py` (bit-for-bit the
+NumPy arithmetic); NumPy keeps the transcendental functions and the means
+(pairwise sums).
 """
 
 from __future__ import annotations
 
-import functools
 import math
 
 import numpy as np
 
+from . import kernels as K
+
 __all__ = [
-    "gain", "unit", "dispersion_degree", "dispersion_push", "heading_sectors", "homodromous_degree",
+    "gain", "unit", "mean", "dispersion_degree", "dispersion_push", "heading_sectors", "homodromous_degree",
     "homodromous_push", "district_of", "district_degree", "district_unexplored", "district_push", "ring_slots",
     "match_slots", "nearest_surface_point", "ring_velocity",
     "sonar_repulsion", "agent_repulsion", "safety_filter", "clip_norm",
@@ -35,7 +40,7 @@ __all__ = [
 
 def gain(h: float) -> float:
     """Bounded push gain G(H) = clip(1/max(H, 0.05) - 1, 0, 1)."""
-    return float(np.clip(1.0 / max(h, 0.05) - 1.0, 0.0, 1.0))
+    return min(max(1.0 / max(h, 0.05) - 1.0, 0.0), 1.0)
 
 
 def unit(v: np.ndarray) -> np.ndarray:
@@ -44,18 +49,14 @@ def unit(v: np.ndarray) -> np.ndarray:
 
 
 def clip_norm(v: np.ndarray, vmax: float) -> np.ndarray:
-    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))
-    return v * np.minimum(1.0, vmax / np.maximum(n, 1e-12))
+    """`v` (..., 2) with each vector's norm clipped to `vmax`."""
+    v = _f64(v)
+    return K.clip_norm(v.reshape(-1, 2), float(vmax)).reshape(v.shape)
 
 
-@functools.lru_cache(maxsize=64)
-def _triu(m: int) -> tuple[np.ndarray, np.ndarray]:
-    return np.triu_indices(m, 1)
-
-
-def _pair_distances(pos: np.ndarray) -> np.ndarray:
-    d = pos[:, None, :] - pos[None, :, :]
-    return np.sqrt((d * d).sum(axis=2))
+def mean(a: np.ndarray) -> float:
+    """`a.mean()` (the same pairwise sum) without its overhead."""
+    return float(np.add.reduce(a, axis=None) / a.size)
 
 
 # dispersion ------------------------------------------------------------------
@@ -65,71 +66,52 @@ def dispersion_degree(pos: np.ndarray, history: np.ndarray, diagonal: float, sig
     m = len(pos)
     if m < 2:
         return 1.0, 0.0
-    iu = _triu(m)
-    delta = float(_pair_distances(pos)[iu].mean() / diagonal)
+    delta = float(mean(K.pair_distances(_f64(pos))) / diagonal)
     hist = np.append(history, delta)
-    mu = float(hist.mean())
+    mu = mean(hist)
     sigma = max(0.5 * float(hist.max() - hist.min()), sigma_floor)
     return math.exp(-((delta - mu) ** 2) / (2 * sigma * sigma)), delta
 
 
 def dispersion_push(pos: np.ndarray) -> np.ndarray:
     """(m, 2) unit gradient of the mean pairwise distance w.r.t. each AUV (pushes apart)."""
-    d = pos[:, None, :] - pos[None, :, :]
-    n = np.sqrt((d * d).sum(axis=2, keepdims=True))
-    return unit((d / np.maximum(n, 1e-9)).sum(axis=1))
+    return K.dispersion_push(_f64(pos))
 
 
 # homodromous -------------------------------------------------------------------
 
-def heading_sectors(vel: np.ndarray, n_sectors: int = 8) -> np.ndarray:
+SECTORS = 8  # heading sectors of the homodromous degree
+MOVING = 0.02  # m/s: slower AUVs have no heading for the homodromous degree
+
+
+def heading_sectors(vel: np.ndarray, n_sectors: int = SECTORS) -> np.ndarray:
     """(m,) sector index of each heading (sector k covers [k, k+1) * 360/n_sectors deg from +x)."""
-    ang = np.mod(np.arctan2(vel[:, 1], vel[:, 0]), 2 * math.pi)
-    return np.floor(ang / (2 * math.pi / n_sectors) + 1e-9).astype(int) % n_sectors
+    return K.heading_sectors(np.arctan2(vel[:, 1], vel[:, 0]), int(n_sectors))
 
 
-def _sector_diff(s: np.ndarray, n_sectors: int) -> np.ndarray:
-    d = np.abs(s[:, None] - s[None, :]) % n_sectors
-    return np.minimum(d, n_sectors - d)
-
-
-def homodromous_degree(sectors: np.ndarray, n_sectors: int = 8) -> float:
+def homodromous_degree(sectors: np.ndarray, n_sectors: int = SECTORS) -> float:
     """H_H in [0, 1]: mean pairwise circular sector difference / (n_sectors // 2); 1 if fewer than 2 AUVs."""
     m = len(sectors)
     if m < 2:
         return 1.0
-    iu = _triu(m)
-    return float(_sector_diff(np.asarray(sectors), n_sectors)[iu].mean() / (n_sectors // 2))
+    return K.mean_sector_difference(np.asarray(sectors, np.int64), int(n_sectors)) / (n_sectors // 2)
 
 
-def homodromous_push(pos: np.ndarray, vel: np.ndarray, radius: float, n_sectors: int = 8,
-                     min_speed: float = 0.02) -> np.ndarray:
+def homodromous_push(pos: np.ndarray, vel: np.ndarray, radius: float, n_sectors: int = SECTORS,
+                     min_speed: float = MOVING, sectors: np.ndarray | None = None) -> np.ndarray:
     """(m, 2) unit lateral pushes: each moving AUV with a moving neighbour within `radius` whose heading
     is in the same or an adjacent sector turns sideways away from it (neighbour straight ahead or behind:
-    the lower index goes left, the higher right)."""
-    m = len(pos)
-    sec = heading_sectors(vel, n_sectors)
-    moving = np.sqrt((vel * vel).sum(axis=1)) > min_speed
-    rel = pos[None, :, :] - pos[:, None, :]  # [i, j] = p_j - p_i
-    near = (np.sqrt((rel * rel).sum(axis=2)) < radius) & moving[:, None] & moving[None, :] & ~np.eye(m, dtype=bool)
-    similar = near & (_sector_diff(sec, n_sectors) <= 1)
-    h = unit(vel)
-    left = np.stack([-h[:, 1], h[:, 0]], axis=1)
-    side = (left[:, None, :] * rel).sum(axis=2)  # > 0: j on i's left
-    idx = np.arange(m)
-    tie = np.where(idx[:, None] < idx[None, :], -1.0, 1.0)  # sign of "j on the left" when level
-    s = np.where(np.abs(side) > 1e-6, np.sign(side), tie)
-    push = -(similar * s).sum(axis=1)  # away from the neighbours' side
-    return unit(push[:, None] * left)
+    the lower index goes left, the higher right). `sectors`: `heading_sectors(vel, n_sectors)` if known."""
+    vel = _f64(vel)
+    sectors = heading_sectors(vel, n_sectors) if sectors is None else np.asarray(sectors, np.int64)
+    return K.homodromous_push(_f64(pos), vel, sectors, float(radius), int(n_sectors), float(min_speed))
 
 
 # district difference -------------------------------------------------------------
 
 def district_of(pos: np.ndarray, area: float, n_districts: int = 4) -> np.ndarray:
     """(m,) district index (row-major, rows = y) of each position; `n_districts` must be a square."""
-    k = math.isqrt(n_districts)
-    ij = np.clip(np.floor(pos / (area / k)).astype(int), 0, k - 1)
-    return ij[:, 1] * k + ij[:, 0]
+    return K.district_of(_f64(pos).reshape(-1, 2), float(area), math.isqrt(n_districts))
 
 
 def district_degree(districts: np.ndarray, n_districts: int = 4) -> float:
@@ -137,33 +119,18 @@ def district_degree(districts: np.ndarray, n_districts: int = 4) -> float:
     m = len(districts)
     if m == 0:
         return 1.0
-    return len(np.unique(districts)) / min(m, n_districts)
+    return len(set(np.asarray(districts).tolist())) / min(m, n_districts)
 
 
 def district_unexplored(explored: np.ndarray, n_districts: int = 4) -> np.ndarray:
     """(N_d,) unexplored fraction of each district from the coarse map [iy, ix]."""
-    k = math.isqrt(n_districts)
-    m = explored.shape[0]
-    band = np.minimum((np.arange(m) * k) // m, k - 1)
-    d = band[:, None] * k + band[None, :]
-    return 1.0 - np.bincount(d.ravel(), weights=explored.ravel(), minlength=n_districts) / np.bincount(
-        d.ravel(), minlength=n_districts)
+    return K.district_unexplored(_f64(explored), math.isqrt(n_districts), int(n_districts))
 
 
 def district_push(pos: np.ndarray, area: float, unexplored: np.ndarray, n_districts: int = 4) -> np.ndarray:
     """(m, 2) unit pushes: every AUV sharing its district except the lowest-index one there heads for the
     district with the best unexplored / (1 + AUVs there) score (ties: lowest index)."""
-    k = math.isqrt(n_districts)
-    dist = district_of(pos, area, n_districts)
-    counts = np.bincount(dist, minlength=n_districts)
-    score = unexplored / (1.0 + counts)
-    best = int(np.argmax(score))
-    m = len(pos)
-    first = np.array([np.flatnonzero(dist == dist[i])[0] == i for i in range(m)]) if m else np.zeros(0, bool)
-    movers = (counts[dist] > 1) & ~first & (dist != best)
-    side = area / k
-    centre = np.array([(best % k + 0.5) * side, (best // k + 0.5) * side])
-    return unit(centre[None] - pos) * movers[:, None]
+    return K.district_push(_f64(pos), float(area), _f64(unexplored), math.isqrt(n_districts), int(n_districts))
 
 
 # pursuit ring ---------------------------------------------------------------------
@@ -177,7 +144,7 @@ def ring_slots(target: np.ndarray, hunters: np.ndarray) -> np.ndarray:
     order = np.argsort(phi, kind="stable")
     base = 2 * math.pi * np.arange(n) / n
     off = phi[order] - base
-    theta0 = math.atan2(np.sin(off).mean(), np.cos(off).mean())
+    theta0 = math.atan2(mean(np.sin(off)), mean(np.cos(off)))
     out = np.empty(n)
     out[order] = theta0 + base
     return np.mod(out + math.pi, 2 * math.pi) - math.pi
@@ -202,13 +169,7 @@ def match_slots(target: np.ndarray, hunters: np.ndarray, angles: np.ndarray) -> 
 def nearest_surface_point(point: np.ndarray, area: float, points: np.ndarray, valid: np.ndarray):
     """(distance, unit vector from the surface to `point`) for the nearest of the four walls and the
     valid obstacle `points` (Q, 2)."""
-    x, y = point
-    cand = np.array([[0.0, y], [area, y], [x, 0.0], [x, area]])
-    if len(points):
-        cand = np.concatenate([cand, points[valid]])
-    d = np.sqrt(((cand - point) ** 2).sum(axis=1))
-    k = int(d.argmin())
-    return float(d[k]), (point - cand[k]) / max(float(d[k]), 1e-9)
+    return K.nearest_surface_point(_f64(point), float(area), _f64(points).reshape(-1, 2)[np.asarray(valid, bool)])
 
 
 def ring_velocity(target: np.ndarray, hunters: np.ndarray, slots: np.ndarray, k: float,
@@ -217,22 +178,10 @@ def ring_velocity(target: np.ndarray, hunters: np.ndarray, slots: np.ndarray, k:
     segment to the slot stays outside `clearance` times the slot's radius from the target, otherwise
     polar (radial to the slot's radius, tangential along the ring), so hunters go around the target,
     not through it."""
-    rel = hunters - target
-    srel = slots - target
-    radius = np.sqrt((srel * srel).sum(axis=1))
-    angles = np.arctan2(srel[:, 1], srel[:, 0])
-    r = np.sqrt((rel * rel).sum(axis=1))
-    seg = slots - hunters
-    L2 = np.maximum((seg * seg).sum(axis=1), 1e-12)
-    s = np.clip(-(rel * seg).sum(axis=1) / L2, 0.0, 1.0)
-    closest = rel + s[:, None] * seg
-    blocked = np.sqrt((closest * closest).sum(axis=1)) < clearance * radius
-    e_r = unit(rel)
-    e_t = np.stack([-e_r[:, 1], e_r[:, 0]], axis=1)
-    phi = np.arctan2(rel[:, 1], rel[:, 0])
-    dphi = np.mod(angles - phi + math.pi, 2 * math.pi) - math.pi
-    polar = k * ((radius - r)[:, None] * e_r + (np.maximum(r, radius) * dphi)[:, None] * e_t)
-    return np.where(blocked[:, None], polar, k * seg)
+    hunters, slots, target = _f64(hunters), _f64(slots), _f64(target)
+    rel = np.concatenate([slots, hunters]) - target  # bearings of the slots, then of the hunters
+    ang = np.arctan2(rel[:, 1], rel[:, 0])
+    return K.ring_velocity(target, hunters, slots, ang[:len(slots)], ang[len(slots):], float(k), float(clearance))
 
 
 # obstacles --------------------------------------------------------------------------
@@ -243,19 +192,14 @@ def sonar_repulsion(sonar: np.ndarray, dirs: np.ndarray, body_radius: float, d1:
     eta (1/c - 1/d1) / c^2 * g away from the hit, with the goal factor g = min(goal_dist / d1, 1)^n
     (so the field's minimum stays at a goal near an obstacle), plus the factor's own pull toward the goal
     is left to the attraction term (it is zero beyond d1 of the goal)."""
-    c = np.maximum(sonar - body_radius, 0.05)
-    mag = np.where(c < d1, eta * (1.0 / c - 1.0 / d1) / (c * c), 0.0)  # (P, R)
-    g = np.minimum(np.asarray(goal_dist, float) / d1, 1.0) ** n
-    return -(mag[:, :, None] * dirs[None]).sum(axis=1) * g[:, None]
+    return K.sonar_repulsion(_f64(sonar), _f64(dirs), float(body_radius), float(d1), float(eta),
+                             _shaped(goal_dist, (len(sonar),)), float(n))
 
 
 def agent_repulsion(pos: np.ndarray, others: np.ndarray, reach: float, body: float, vmax: float) -> np.ndarray:
     """(P, 2) push of each of `pos` away from `others` (Q, 2) closer than `reach` (centre distance),
     growing linearly to `vmax` at contact distance `body`; identical points are ignored."""
-    d = pos[:, None, :] - others[None, :, :]
-    n = np.sqrt((d * d).sum(axis=2))
-    w = np.where((n < reach) & (n > 1e-6), np.clip((reach - n) / max(reach - body, 1e-6), 0.0, 1.0), 0.0)
-    return vmax * (w[:, :, None] * d / np.maximum(n, 1e-9)[:, :, None]).sum(axis=1)
+    return K.agent_repulsion(_f64(pos), _f64(others).reshape(-1, 2), float(reach), float(body), float(vmax))
 
 
 def safety_filter(vel: np.ndarray, pos: np.ndarray, points: np.ndarray, valid: np.ndarray, body: np.ndarray,
@@ -263,17 +207,15 @@ def safety_filter(vel: np.ndarray, pos: np.ndarray, points: np.ndarray, valid: n
     """Limit each velocity so that its approach speed toward every obstacle point (P, Q, 2) is at most
     max(0, (clearance - margin) / tau), clearance = distance - body (P, Q). Projects the worst violation
     away, `iterations` times."""
-    rel = pos[:, None, :] - points  # away from the points
-    dist = np.sqrt((rel * rel).sum(axis=2))
-    away = rel / np.maximum(dist, 1e-9)[..., None]
-    allowed = np.maximum(0.0, (dist - body - margin) / tau)
-    v = vel.copy()
-    rows = np.arange(len(v))
-    for _ in range(iterations):
-        approach = -(away * v[:, None, :]).sum(axis=2)
-        viol = np.where(valid, approach - allowed, -np.inf)
-        k = viol.argmax(axis=1)
-        worst = viol[rows, k]
-        fix = np.where(worst > 0, worst, 0.0)
-        v = v + fix[:, None] * away[rows, k]
-    return v
+    return K.safety_filter(_f64(vel), _f64(pos), _f64(points), np.asarray(valid, bool),
+                           _shaped(body, np.shape(valid)), float(margin), float(tau), int(iterations))
+
+
+def _f64(a) -> np.ndarray:
+    return np.asarray(a, dtype=np.float64)
+
+
+def _shaped(a, shape: tuple[int, ...]) -> np.ndarray:
+    """`a` as float64 broadcast to `shape` (no copy)."""
+    a = _f64(a)
+    return a if a.shape == shape else np.broadcast_to(a, shape)

@@ -38,6 +38,7 @@ import numpy as np
 from auv_hunt_env import HuntConfig
 
 from . import fields as F
+from . import kernels as K
 from .assignment import TaskAssigner
 from .pf import FieldParams, ScriptedTeam
 from .protocol import TeamView, validate_ranges
@@ -135,9 +136,8 @@ class RingMixin:
             self.ring_closing[j] |= complete
             closing = self.ring_closing[j]
             R = self.ring_r[j] if closing else wait_r
-            mem, ok = self.memory.near(centre[None], p.pin_ring, t)
-            near_pts = mem[0][ok[0]]
-            D, n_in = F.nearest_surface_point(centre, c.area_size, near_pts, np.ones(len(near_pts), bool))
+            near_pts = self.memory.valid_near(centre, p.pin_ring, t)
+            D, n_in = K.nearest_surface_point(centre, float(c.area_size), near_pts)
             th_w = math.atan2(-n_in[1], -n_in[0])  # toward the nearest surface
             pinned = self.ring_pinned[j]
             if closing and complete:
@@ -152,7 +152,7 @@ class RingMixin:
                 # (bearing a < 90 deg from the surface direction, as far round as the clearance allows),
                 # the others on the open side; the target keeps pressing the surface.
                 flank_need = c.auv_radius + p.safety_margin + 0.15
-                cos_a = np.clip((D - flank_need) / p.flank_radius, 0.0, 1.0)
+                cos_a = min(max((D - flank_need) / p.flank_radius, 0.0), 1.0)
                 a = max(math.acos(cos_a), math.radians(60.0))
                 th_in = math.atan2(n_in[1], n_in[0])
                 far = th_in + np.linspace(-math.radians(50), math.radians(50), n - 2) if n > 2 else np.zeros(0)
@@ -168,13 +168,10 @@ class RingMixin:
                 else:
                     ang = F.ring_slots(centre, hp)
                 rad = np.full(n, R)
-            pts = centre + rad[:, None] * np.stack([np.cos(ang), np.sin(ang)], axis=1)
-            lo = np.minimum(need + 0.5 - c.auv_radius, p.wall_margin)[:, None]
-            pts = np.clip(pts, lo, c.area_size - lo)
-            if closing and len(near_pts):
-                pts = _clear_slots(centre, pts, near_pts, need)
-            err = np.sqrt(((pts - hp) ** 2).sum(axis=1))
+            pts = K.place_slots(centre, np.cos(ang), np.sin(ang), rad, need, float(c.auv_radius), float(p.wall_margin),
+                                float(c.area_size), near_pts if closing else near_pts[:0], _CLEAR_FRACTIONS)
             if closing and complete and not pinned:
+                err = np.sqrt(((pts - hp) ** 2).sum(axis=1))
                 floor = p.ring_radius
                 if R <= p.ring_radius + 1e-9 and _encircles(centre, hp):
                     floor = min(p.final_radius, p.ring_radius)
@@ -191,26 +188,14 @@ class RingMixin:
         return hunting, slots, vel
 
 
-def _clear_slots(centre: np.ndarray, slots: np.ndarray, obstacles: np.ndarray, need: float) -> np.ndarray:
-    """Move each slot radially toward `centre` (not closer than 1.2 m) until it is `need` clear of every
-    obstacle point; if no radius is clear, the clearest one."""
-    rel = slots - centre
-    r = np.sqrt((rel * rel).sum(axis=1))
-    e = rel / np.maximum(r, 1e-9)[:, None]
-    frac = np.linspace(1.0, 0.0, 12)
-    radii = 1.2 + (np.maximum(r, 1.2) - 1.2)[:, None] * frac[None]  # (n, 12) largest first
-    cand = centre + radii[..., None] * e[:, None, :]
-    d = np.sqrt(((cand[:, :, None, :] - obstacles[None, None]) ** 2).sum(axis=3)).min(axis=2)
-    ok = d >= np.broadcast_to(np.asarray(need, float), (len(slots),))[:, None]
-    k = np.where(ok.any(axis=1), ok.argmax(axis=1), d.argmax(axis=1))
-    return cand[np.arange(len(slots)), k]
+_CLEAR_FRACTIONS = np.linspace(1.0, 0.0, 12)  # of the slot's radius above 1.2 m, tried largest first
 
 
 def _encircles(centre: np.ndarray, hunters: np.ndarray) -> bool:
+    """Whether the hunters' bearings from `centre` leave no gap of pi or more."""
     rel = hunters - centre
-    a = np.sort(np.arctan2(rel[:, 1], rel[:, 0]))
-    gaps = np.diff(a, append=a[0] + 2 * math.pi)
-    return bool(gaps.max() < math.pi)
+    a = sorted(np.arctan2(rel[:, 1], rel[:, 0]).tolist())
+    return max(b - a_ for a_, b in zip(a, a[1:] + [a[0] + 2 * math.pi])) < math.pi
 
 
 class IPF(RingMixin, ScriptedTeam):
@@ -224,8 +209,9 @@ class IPF(RingMixin, ScriptedTeam):
         self.delta_hist = np.zeros(0)
         self.degrees = {"H_D": 1.0, "H_H": 1.0, "H_DD": 1.0}
 
-    def degree_pushes(self, view: TeamView) -> np.ndarray:
-        """(A, 2) sum of the three degree pushes (m/s) for the working AUVs, from the team-level degrees."""
+    def degree_pushes(self, view: TeamView, needed: bool = True) -> np.ndarray:
+        """(A, 2) sum of the three degree pushes (m/s) for the working AUVs, from the team-level degrees
+        (which are updated every step; `needed=False`: skip the pushes, all zero)."""
         c, p = self.config, self.params
         n = c.n_auvs
         out = np.zeros((n, 2))
@@ -237,30 +223,29 @@ class IPF(RingMixin, ScriptedTeam):
             else self.delta_hist[:0]
         h_d, delta = F.dispersion_degree(pos, hist, math.hypot(c.area_size, c.area_size), p.sigma_floor)
         self.delta_hist = np.append(hist, delta)
-        mu = float(self.delta_hist.mean())
-        h_h = F.homodromous_degree(F.heading_sectors(vel)) if (np.hypot(*vel.T) > 0.02).sum() >= 2 else 1.0
+        mu = F.mean(self.delta_hist)
+        sectors = F.heading_sectors(vel)
+        moving = np.count_nonzero(np.hypot(vel[:, 0], vel[:, 1]) > F.MOVING)
+        h_h = F.homodromous_degree(sectors) if moving >= 2 else 1.0
         h_dd = F.district_degree(F.district_of(pos, c.area_size, p.n_districts), p.n_districts)
         self.degrees = {"H_D": h_d, "H_H": h_h, "H_DD": h_dd}
-        v = np.zeros((len(w), 2))
-        if delta < mu:
-            v += p.w_dispersion * F.gain(h_d) * F.dispersion_push(pos)
-        v += p.w_homodromous * F.gain(h_h) * F.homodromous_push(pos, vel, p.homodromous_radius)
-        nu = 1.0 - view.t_found.mean()
-        au = 1.0 - float(view.explored.mean())
-        unexpl = F.district_unexplored(view.explored, p.n_districts)
-        v += p.w_district * F.gain(h_dd) * nu * au * F.district_push(pos, c.area_size, unexpl, p.n_districts)
+        if not needed:
+            return out
+        nu, au = view.unknown_fraction, view.unexplored_fraction
+        v = K.degree_pushes(pos, vel, sectors, F.district_unexplored(view.explored, p.n_districts),
+                            p.w_dispersion * F.gain(h_d) if delta < mu else None, p.w_homodromous * F.gain(h_h),
+                            p.w_district * F.gain(h_dd) * nu * au, float(p.homodromous_radius), F.SECTORS, F.MOVING,
+                            float(c.area_size), math.isqrt(p.n_districts), p.n_districts)
         out[w] = v * c.auv_speed
         return out
 
     def _velocities(self, view: TeamView) -> np.ndarray:
-        c = self.config
         hunting, slots, hunt_vel = self.hunter_goals(view)
         explorer = view.working & (hunting < 0)
         egoal = self.explore_goals(view, explorer)
         self.goal[~explorer] = -1
-        mag = self.explore_pull(view) * c.auv_speed
-        pull = np.where(np.isfinite(egoal), mag * F.unit(np.nan_to_num(egoal - view.pos)), 0.0)
-        pushes = self.degree_pushes(view)
+        pull = self.explore_attraction(view, egoal)
+        pushes = self.degree_pushes(view, needed=bool(explorer.any()))
         attract = np.where(explorer[:, None], pull + pushes, hunt_vel)
         goal = np.where(explorer[:, None], egoal, slots)
         escaping = self.update_escape(view, goal)

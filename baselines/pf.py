@@ -7,7 +7,8 @@ coarse explored map (kept until explored), and the local-minimum escape of
 SPEC 6.1 item 6. `PF` adds the plain potential field: every AUV that knows an
 uncaught target is attracted to the nearest one, the others explore toward
 their own nearest unexplored cell; Ge-Cui obstacle repulsion, AUV-AUV safety
-repulsion and the safety filter apply in every mode.
+repulsion and the safety filter apply in every mode. The memory, exploration
+and field loops run in numba kernels (`kernels.py`).
 """
 
 from __future__ import annotations
@@ -20,6 +21,7 @@ import numpy as np
 from auv_hunt_env import HuntConfig, ObservationLayout
 
 from . import fields as F
+from . import kernels as K
 from .protocol import TeamView, check_params, decode_team, to_actions, validate_ranges
 
 __all__ = ["PF", "PFParams", "ScriptedTeam", "ObstacleMemory", "FieldParams"]
@@ -71,37 +73,31 @@ class ObstacleMemory:
         self.seen = np.full(self.n * self.n, -np.inf)
         self.point = np.zeros((self.n * self.n, 2))
         self.samples = np.arange(cell, self.range, cell)
-        self._windows: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-
-    def _index(self, pts: np.ndarray) -> np.ndarray:
-        ij = np.clip(np.floor(pts / self.cell).astype(np.intp), 0, self.n - 1)
-        return ij[..., 1] * self.n + ij[..., 0]
 
     def update(self, pos: np.ndarray, sonar: np.ndarray, dirs: np.ndarray, time: float) -> None:
-        s = self.samples
-        free = s[None, None, :] < sonar[:, :, None] - 2 * self.cell  # (P, R, S)
-        pts = pos[:, None, None, :] + s[None, None, :, None] * dirs[None, :, None, :]
-        self.seen[self._index(pts[free])] = -np.inf
-        hit = sonar < self.range - 1e-3
-        hp = (pos[:, None, :] + sonar[..., None] * dirs[None])[hit]
-        idx = self._index(hp)
-        self.seen[idx] = time
-        self.point[idx] = hp
+        """Clear the cells the rays (P, R) from `pos` (P, 2) pass through, then remember their hits."""
+        K.memory_update(self.seen, self.point, pos, sonar, dirs, self.samples, self.cell, self.n, self.range, time)
+
+    def _cells(self, reach: float) -> int:
+        return math.ceil(reach / self.cell)
 
     def near(self, pos: np.ndarray, reach: float, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Remembered points within a square window of half-side `reach` around each position:
         (P, W, 2) points and (P, W) valid mask."""
-        w = math.ceil(reach / self.cell)
-        if w not in self._windows:
-            o = np.arange(-w, w + 1)
-            self._windows[w] = tuple(a.ravel() for a in np.meshgrid(o, o))
-        ox, oy = self._windows[w]
-        ij = np.floor(pos / self.cell).astype(np.intp)
-        ix, iy = ij[:, :1] + ox, ij[:, 1:] + oy
-        inside = (ix >= 0) & (ix < self.n) & (iy >= 0) & (iy < self.n)
-        idx = np.where(inside, iy * self.n + ix, 0)
-        valid = inside & (time - self.seen[idx] < self.ttl)
-        return self.point[idx], valid
+        return K.memory_window(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(pos, float),
+                               self._cells(reach), time)
+
+    def valid_near(self, point: np.ndarray, reach: float, time: float) -> np.ndarray:
+        """(Q, 2) the valid remembered points in the window of half-side `reach` around one `point` (2,)."""
+        return K.memory_points(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(point, float),
+                               self._cells(reach), time)
+
+    def obstacle_points(self, pos: np.ndarray, reach: float, time: float, area: float, broken: np.ndarray,
+                        radius: float) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per position (P, 2): the `near` points, the nearest point of each wall and the `broken` AUVs,
+        as points (P, Q, 2), valid (P, Q) and body distances (P, Q) (`radius`; 2 `radius` for AUVs)."""
+        return K.obstacle_points(self.seen, self.point, self.cell, self.n, self.ttl, pos, self._cells(reach),
+                                 time, area, broken, radius)
 
 
 def ray_directions(n_rays: int) -> np.ndarray:
@@ -127,6 +123,7 @@ class ScriptedTeam:
         xx, yy = np.meshgrid(g, g)  # [iy, ix]
         self.cell_centres = np.stack([xx.ravel(), yy.ravel()], axis=1)
         self.hist_len = max(1, round(self.params.escape_window / c.dt))
+        self.rows = np.arange(c.n_auvs)
         self.reset()
 
     # state -------------------------------------------------------------------
@@ -160,12 +157,8 @@ class ScriptedTeam:
 
     def _observe(self, view: TeamView) -> None:
         c = self.config
-        p = view.pos[view.present]
-        self.memory.update(p, view.sonar, self.dirs, view.time)
-        w = view.pos[view.working]
-        if len(w):
-            d2 = ((self.cell_centres[:, None] - w[None]) ** 2).sum(axis=2).min(axis=1)
-            self.cell_seen[d2 <= c.sensing_range ** 2] = view.time
+        self.memory.update(view.present_pos, view.sonar, self.dirs, view.time)
+        K.mark_seen(self.cell_seen, self.cell_centres, view.pos[view.working], float(c.sensing_range), view.time)
         k = self.hist_k % self.hist_len
         self.hist[:, k] = view.pos
         self.hist_n = np.where(view.working, self.hist_n + 1, 0)
@@ -178,9 +171,11 @@ class ScriptedTeam:
 
     def explore_pull(self, view: TeamView) -> float:
         """Eq. 2 first-case magnitude (fraction of v_A): k (N_u/N) / max(A_u/A, 0.05), clipped to [0, 1]."""
-        nu = 1.0 - view.t_found.mean()
-        au = 1.0 - float(view.explored.mean())
-        return float(np.clip(self.params.k_explore * nu / max(au, 0.05), 0.0, 1.0))
+        return min(max(self.params.k_explore * view.unknown_fraction / max(view.unexplored_fraction, 0.05), 0.0), 1.0)
+
+    def explore_attraction(self, view: TeamView, goal: np.ndarray) -> np.ndarray:
+        """(A, 2) eq. 2 first-case pull (m/s) toward each AUV's explore `goal` (A, 2); zero where it is NaN."""
+        return K.pull_toward(goal, view.pos, self.explore_pull(view) * self.config.auv_speed)
 
     def explore_goals(self, view: TeamView, who: np.ndarray) -> np.ndarray:
         """(A, 2) goal point of each AUV in `who` (NaN where none): the nearest unexplored coarse cell,
@@ -190,29 +185,13 @@ class ScriptedTeam:
         cand = view.explored.ravel() < p.explored_threshold
         if not cand.any():
             cand = t - self.cell_seen > p.stale_time
-        ok = cand[None, :] & (self.banned_until <= t)  # (A, C)
-        keep = (self.goal >= 0) & ok[np.arange(len(self.goal)), np.maximum(self.goal, 0)] & who
+        g = np.maximum(self.goal, 0)
+        keep = (self.goal >= 0) & cand[g] & (self.banned_until[self.rows, g] <= t) & who
         self.goal = np.where(keep, self.goal, -1)
         need = who & (self.goal < 0)
         if need.any():
-            d = np.sqrt(((view.pos[:, None] - self.cell_centres[None]) ** 2).sum(axis=2))
-            d = np.where(ok, d, np.inf)
-            if self.exclusive_goals:
-                taken = self.goal[self.goal >= 0]
-                d[:, taken] += 1e6  # avoid, but allow when nothing else is left
-                for _ in range(int(need.sum())):
-                    rows = np.flatnonzero(need)
-                    sub = d[rows]
-                    r, cidx = np.unravel_index(np.argmin(sub), sub.shape)
-                    i = rows[r]
-                    self.goal[i] = cidx if np.isfinite(sub[r, cidx]) else -1
-                    need[i] = False
-                    if self.goal[i] >= 0:
-                        d[:, cidx] += 1e6
-            else:
-                best = d.argmin(axis=1)
-                has = np.isfinite(d[np.arange(len(d)), best])
-                self.goal = np.where(need & has, best, self.goal)
+            self.goal = K.explore_assign(self.goal, need, view.pos, self.cell_centres, cand, self.banned_until, t,
+                                         self.exclusive_goals)
         out = np.full((len(self.goal), 2), np.nan)
         sel = who & (self.goal >= 0)
         out[sel] = self.cell_centres[self.goal[sel]]
@@ -223,12 +202,10 @@ class ScriptedTeam:
         """(A,) bool AUVs escaping a local minimum now; starts escapes for AUVs that made less than
         `escape_progress` of the possible progress over the window while far from their goal."""
         p, c, t = self.params, self.config, view.time
-        gd = np.sqrt(((goal - view.pos) ** 2).sum(axis=1))
         oldest = self.hist[:, self.hist_k % self.hist_len]
-        moved = np.sqrt(((view.pos - oldest) ** 2).sum(axis=1))
-        stuck = (view.working & (self.hist_n >= self.hist_len) & (t >= self.escape_until)
-                 & (moved < p.escape_progress * c.auv_speed * p.escape_window)
-                 & (np.nan_to_num(gd, nan=0) > p.escape_far))
+        eligible = view.working & (self.hist_n >= self.hist_len) & (t >= self.escape_until)
+        stuck = K.stuck(goal, view.pos, oldest, eligible, p.escape_progress * c.auv_speed * p.escape_window,
+                        p.escape_far)
         for i in np.flatnonzero(stuck):
             n_away, _ = self._nearest_normal(view, i)
             tang = np.array([-n_away[1], n_away[0]])
@@ -267,40 +244,26 @@ class ScriptedTeam:
         """For each present AUV: points (P, Q, 2), valid (P, Q), body distance (P, Q) of the remembered
         hits, the nearest point of each wall and the broken AUVs."""
         c = self.config
-        p = view.pos[view.present]
-        pts, valid = self.memory.near(p, reach, view.time)
-        S = c.area_size
-        walls = np.stack([np.stack([np.zeros(len(p)), p[:, 1]], 1), np.stack([np.full(len(p), S), p[:, 1]], 1),
-                          np.stack([p[:, 0], np.zeros(len(p))], 1), np.stack([p[:, 0], np.full(len(p), S)], 1)], 1)
-        broken = view.pos[~view.working]
-        bk = np.broadcast_to(broken[None], (len(p), len(broken), 2))
-        allp = np.concatenate([pts, walls, bk], axis=1)
-        val = np.concatenate([valid, np.ones((len(p), 4), bool), np.ones((len(p), len(broken)), bool)], axis=1)
-        body = np.concatenate([np.full(pts.shape[:2], c.auv_radius), np.full((len(p), 4), c.auv_radius),
-                               np.full((len(p), len(broken)), 2 * c.auv_radius)], axis=1)
-        return allp, val, body
+        return self.memory.obstacle_points(view.present_pos, reach, view.time, c.area_size,
+                                           view.pos[~view.working], c.auv_radius)
 
     def field_velocity(self, view: TeamView, attract: np.ndarray, goal: np.ndarray,
                        escaping: np.ndarray) -> np.ndarray:
         """(P, 2) velocity of the present AUVs: attraction (+ pushes) (P, 2) or the escape, plus Ge-Cui
         repulsion with the goal factor, AUV-AUV repulsion, clipped to v_A, then the safety filter."""
         c, p = self.config, self.params
-        rows = np.arange(len(view.present))
-        pos = view.pos[view.present]
+        pos = view.present_pos
         esc = escaping[view.present]
-        v = attract.copy()
+        v = attract
         if esc.any():
-            v[esc] = self.escape_velocity(view, rows[esc])
-        gd = np.sqrt(((goal[view.present] - pos) ** 2).sum(axis=1))
-        gd = np.where(np.isfinite(gd) & ~esc, gd, p.d1)
-        v = v + F.sonar_repulsion(view.sonar, self.dirs, c.auv_radius, p.d1, p.eta, gd)
-        mates = view.pos[view.working]
-        v = v + F.agent_repulsion(pos, mates, p.agent_reach, 2 * c.auv_radius, c.auv_speed)
-        v = F.clip_norm(v, c.auv_speed)
+            v = v.copy()
+            v[esc] = self.escape_velocity(view, np.flatnonzero(esc))
         # points farther than this can never bind: allowed approach (d - body - margin) / tau > v_A
         reach = 2 * c.auv_radius + p.safety_margin + c.auv_speed * p.safety_tau + 0.1
         pts, val, body = self.obstacle_points(view, reach)
-        return F.safety_filter(v, pos, pts, val, body, p.safety_margin, p.safety_tau)
+        return K.field_velocity(v, goal[view.present], esc, pos, view.sonar, self.dirs, view.pos[view.working], pts,
+                                val, body, c.auv_radius, p.d1, p.eta, p.agent_reach, c.auv_speed, p.safety_margin,
+                                p.safety_tau)
 
 
 class PF(ScriptedTeam):
@@ -310,11 +273,8 @@ class PF(ScriptedTeam):
 
     def _velocities(self, view: TeamView) -> np.ndarray:
         c, p = self.config, self.params
-        n = c.n_auvs
         est = self.target_estimate(view)
         known = view.t_found & ~view.t_caught
-        attract = np.zeros((n, 2))
-        goal = np.full((n, 2), np.nan)
         if known.any():
             d = np.sqrt(((view.pos[:, None] - est[None]) ** 2).sum(axis=2))
             d[:, ~known] = np.inf
@@ -323,8 +283,7 @@ class PF(ScriptedTeam):
             self.goal[:] = -1
         else:
             goal = self.explore_goals(view, view.working.copy())
-            mag = self.explore_pull(view) * c.auv_speed
-            attract = np.where(np.isfinite(goal), mag * F.unit(np.nan_to_num(goal - view.pos)), 0.0)
+            attract = self.explore_attraction(view, goal)
         escaping = self.update_escape(view, goal)
         return self.field_velocity(view, attract[view.present], goal, escaping)
 

@@ -15,6 +15,7 @@ this step still has an observation, but is no longer in `env.agents`).
 from __future__ import annotations
 
 import dataclasses
+import functools
 import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
@@ -23,6 +24,10 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
+from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
+
+from . import fields as F
+from . import kernels as K
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "to_actions", "check_params", "validate_ranges", "run_episode",
            "DISCRETE_ACTIONS"]
@@ -65,6 +70,7 @@ class TeamView:
     """What the team knows this step, in metres / m/s / seconds (from the observations alone)."""
 
     present: np.ndarray  # (P,) indices of the AUVs that have an observation
+    names: list[str]  # (P,) their agent names
     pos: np.ndarray  # (A, 2) every AUV (broken ones where they stopped)
     vel: np.ndarray  # (A, 2)
     working: np.ndarray  # (A,) bool
@@ -77,60 +83,57 @@ class TeamView:
     t_age: np.ndarray  # (T,) s since last sensed
     explored: np.ndarray  # (m, m) explored fraction per coarse cell, [iy, ix]
 
-    @property
-    def acting(self) -> np.ndarray:
-        """(P,) bool: the present AUVs that are working (others get a zero action)."""
-        return self.working[self.present]
+    acting: np.ndarray  # (P,) bool: the present AUVs that are working (others get a zero action)
+    present_pos: np.ndarray  # (P, 2) positions of the present AUVs
+    unknown_fraction: float  # N_u / N: fraction of the targets not found yet
+    unexplored_fraction: float  # A_u / A: mean unexplored fraction of the coarse map
+
+
+@functools.lru_cache(maxsize=256)
+def _present(keys: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
+    """Sorted AUV indices and names of the observation dict's keys."""
+    present = sorted(int(k.split("_")[1]) for k in keys)
+    if not present:
+        raise ValueError("observations: empty dict (no AUV to act for)")
+    return np.array(present, dtype=np.intp), [f"auv_{i}" for i in present]
+
+
+@functools.lru_cache(maxsize=16)
+def _columns(layout: ObservationLayout) -> tuple[tuple[int, ...], tuple[float, ...]]:
+    """Offsets and counts for `kernels.decode`, and the layout's scales (as in `ObservationLayout.physical`)."""
+    if TARGET_COLUMNS != ("found", "caught", "dx", "dy", "vx", "vy", "age") or \
+            TEAMMATE_COLUMNS != ("working", "dx", "dy", "vx", "vy"):
+        raise RuntimeError("observation table columns changed; update kernels.decode")
+    pt = layout.parts
+    off = tuple(pt[k][0].start for k in ("position", "velocity", "sonar", "targets", "teammates", "explored", "time"))
+    counts = (pt["sonar"][1][0], pt["targets"][1][0], pt["targets"][1][1], pt["teammates"][1][1],
+              pt["explored"][1][0])
+    scales = (layout.size_m / 2, layout.vel_scale, layout.sonar_range, layout.size_m, layout.time_limit)
+    return off + counts, scales
 
 
 def decode_team(observations: dict[str, np.ndarray], layout: ObservationLayout, n_auvs: int) -> TeamView:
     """Decode a team's observations into one `TeamView`."""
-    present = np.array(sorted(int(k.split("_")[1]) for k in observations), dtype=np.intp)
-    if not len(present):
-        raise ValueError("observations: empty dict (no AUV to act for)")
-    batch = np.stack([observations[f"auv_{i}"] for i in present])
-    ph = layout.physical(batch)
-    pos = np.zeros((n_auvs, 2))
-    vel = np.zeros((n_auvs, 2))
-    working = np.zeros(n_auvs, bool)
-    i0 = present[0]
-    others = np.array([j for j in range(n_auvs) if j != i0], dtype=np.intp)
-    mates = ph["teammates"]
-    if len(others):
-        pos[others, 0] = ph["position"][0, 0] + mates["dx"][0]
-        pos[others, 1] = ph["position"][0, 1] + mates["dy"][0]
-        vel[others, 0] = mates["vx"][0]
-        vel[others, 1] = mates["vy"][0]
-        working[others] = mates["working"][0] > 0.5
-    pos[present] = ph["position"]
-    vel[present] = ph["velocity"]
-    if len(present) > 1:  # i0's own status from the second observer's column
-        working[i0] = mates["working"][1][i0 if i0 < present[1] else i0 - 1] > 0.5
-    else:
-        working[i0] = True
-    working &= np.isin(np.arange(n_auvs), present)  # a missing auv_i is broken
-    tg = ph["targets"]
-    found = tg["found"][0] > 0.5
-    t_pos = np.stack([tg["dx"][0], tg["dy"][0]], axis=1) + ph["position"][0]
-    return TeamView(
-        present=present, pos=pos, vel=vel, working=working, sonar=ph["sonar"], time=float(ph["time"][0]),
-        t_found=found, t_caught=(tg["caught"][0] > 0.5) & found, t_pos=np.where(found[:, None], t_pos, 0.0),
-        t_vel=np.stack([tg["vx"][0], tg["vy"][0]], axis=1), t_age=tg["age"][0], explored=ph["explored"][0],
-    )
+    present, names = _present(tuple(observations))
+    batch = np.array([observations[k] for k in names], dtype=np.float64)
+    cols, scales = _columns(layout)
+    pos, vel, working, sonar, time, found, caught, t_pos, t_vel, t_age, explored = K.decode(
+        batch, present, n_auvs, cols, *scales)
+    return TeamView(present=present, names=names, pos=pos, vel=vel, working=working, sonar=sonar, time=float(time),
+                    t_found=found, t_caught=caught, t_pos=t_pos, t_vel=t_vel, t_age=t_age, explored=explored,
+                    acting=working[present], present_pos=pos[present],
+                    unknown_fraction=1.0 - F.mean(found),
+                    unexplored_fraction=1.0 - F.mean(explored))
 
 
 def to_actions(view: TeamView, velocity: np.ndarray, config: HuntConfig) -> dict[str, Any]:
     """Actions for the present AUVs from demanded velocities (P, 2) in m/s."""
-    a = np.asarray(velocity, float) / config.auv_speed
-    norm = np.sqrt((a * a).sum(axis=1, keepdims=True))
-    a = np.where(norm > 1.0, a / np.maximum(norm, 1e-12), a)
-    a = np.where(view.acting[:, None], a, 0.0)
-    names = [f"auv_{i}" for i in view.present]
+    a = K.to_unit_actions(np.asarray(velocity, float), view.acting, float(config.auv_speed))
     if config.action_type == "discrete":
         d = ((a[:, None, :] - DISCRETE_ACTIONS[None]) ** 2).sum(axis=2)
-        return dict(zip(names, d.argmin(axis=1).tolist()))
-    a = np.clip(a, -1.0, 1.0).astype(np.float32)
-    return {n: a[k] for k, n in enumerate(names)}
+        return dict(zip(view.names, d.argmin(axis=1).tolist()))
+    a = np.minimum(np.maximum(a, -1.0), 1.0).astype(np.float32)  # np.clip, without its overhead
+    return dict(zip(view.names, a))
 
 
 def run_episode(env: Any, policy: TeamPolicy, seed: int | None = None, max_steps: int | None = None) -> dict:

@@ -20,7 +20,7 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig
 
-from . import fields as F
+from . import kernels as K
 from .ipf import RingMixin, RingParams
 from .pf import FieldParams, ScriptedTeam
 from .protocol import TeamView, validate_ranges
@@ -58,46 +58,17 @@ class PSOParams(FieldParams, RingParams):
 def pso_waypoints(rng: np.random.Generator, pos: np.ndarray, goal: np.ndarray, points: np.ndarray,
                   valid: np.ndarray, body: np.ndarray, radius: float, p: PSOParams) -> np.ndarray:
     """(A, 2) best waypoint per AUV in the disc of `radius` around `pos` (A, 2), by particle swarm.
-    Obstacle points (A, Q, 2) with `valid` (A, Q) and body distances (A, Q)."""
+    Obstacle points (A, Q, 2) with `valid` (A, Q) and body distances (A, Q); only those within reach of
+    the disc count."""
     a = len(pos)
-    reach = radius + p.near_margin + float(body.max(initial=0.0)) + 0.5
-    near = valid & (((points - pos[:, None]) ** 2).sum(axis=2) <= reach * reach)
-    q = int(near.sum(axis=1).max(initial=0))
-    order = np.argsort(~near, axis=1, kind="stable")[:, :q]  # the near points first
-    points = np.take_along_axis(points, order[..., None], axis=1)
-    body = np.take_along_axis(body, order, axis=1)
-    valid = np.take_along_axis(near, order, axis=1)
-
-    def fitness(x: np.ndarray) -> np.ndarray:  # x (A, N, 2)
-        f = np.sqrt(((x - goal[:, None]) ** 2).sum(axis=2))
-        d = np.sqrt(((x[:, :, None] - points[:, None]) ** 2).sum(axis=3)) - body[:, None]  # (A, N, Q)
-        clear = np.where(valid[:, None], d, np.inf).min(axis=2) if points.shape[1] else np.full(f.shape, np.inf)
-        return f + p.inside_penalty * (clear < 0) + p.near_penalty * np.clip(p.near_margin - clear, 0.0, None)
-
-    def project(x: np.ndarray) -> np.ndarray:
-        rel = x - pos[:, None]
-        n = np.sqrt((rel * rel).sum(axis=2, keepdims=True))
-        return pos[:, None] + rel * np.minimum(1.0, radius / np.maximum(n, 1e-12))
-
     r = radius * np.sqrt(rng.random((a, p.particles)))
     th = rng.uniform(0, 2 * np.pi, (a, p.particles))
-    x = pos[:, None] + np.stack([r * np.cos(th), r * np.sin(th)], axis=2)
-    x[:, 0] = project(goal[:, None])[:, 0]  # one particle starts at the goal's direction
-    v = np.zeros_like(x)
-    fx = fitness(x)
-    pbest, pf = x.copy(), fx.copy()
-    g = pbest[np.arange(a), pf.argmin(axis=1)]
-    for k in range(p.iterations):
-        w = p.inertia_start + (p.inertia_end - p.inertia_start) * k / max(p.iterations - 1, 1)
-        r1, r2 = rng.random((2, a, p.particles, 1))
-        v = w * v + p.c1 * r1 * (pbest - x) + p.c2 * r2 * (g[:, None] - x)
-        v = F.clip_norm(v, radius)
-        x = project(x + v)
-        fx = fitness(x)
-        better = fx < pf
-        pbest[better], pf[better] = x[better], fx[better]
-        g = pbest[np.arange(a), pf.argmin(axis=1)]
-    return g
+    offsets = np.stack([r * np.cos(th), r * np.sin(th)], axis=2)
+    rand = rng.random((p.iterations, 2, a, p.particles))  # r1, r2 of every iteration
+    coef = (p.inertia_start, p.inertia_end, p.c1, p.c2, p.inside_penalty, p.near_penalty, p.near_margin)
+    pos, goal, points, body = (np.asarray(x, float) for x in (pos, goal, points, body))
+    return K.pso_swarm(offsets, pos, goal, points, np.asarray(valid, bool), body, float(radius), rand,
+                       tuple(map(float, coef)))
 
 
 class PSO(RingMixin, ScriptedTeam):
@@ -119,8 +90,7 @@ class PSO(RingMixin, ScriptedTeam):
         self.goal[~explorer] = -1
         goal = np.where(explorer[:, None], egoal, slots)
         escaping = self.update_escape(view, goal)
-        pres = view.present
-        pos = view.pos[pres]
+        pres, pos = view.present, view.present_pos
         g = goal[pres].copy()
         esc_rows = np.flatnonzero(escaping[pres])
         if len(esc_rows):

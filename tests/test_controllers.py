@@ -6,6 +6,7 @@ import pytest
 import auv_hunt_env
 import baselines
 from baselines.assignment import TaskAssigner
+from baselines.protocol import decode_team
 from baselines.pso import PSOParams, pso_waypoints
 
 NAMES = ("ipf", "pf", "pso", "random")
@@ -55,6 +56,42 @@ def test_actions_for_exactly_the_present_agents(name, action_type):
         obs, *_ = env.step(acts)
     partial = {k: obs[k] for k in ("auv_0", "auv_2", "auv_5")}  # auv_1, 3, 4 broken
     assert set(pol.act(partial)) == set(partial)
+
+
+def _physical_view(observations, layout, n_auvs):
+    """Reference decoding through `ObservationLayout.physical` (what `decode_team` must reproduce)."""
+    present = sorted(int(k.split("_")[1]) for k in observations)
+    ph = layout.physical(np.stack([observations[f"auv_{i}"] for i in present]))
+    pos = np.zeros((n_auvs, 2))
+    others = [j for j in range(n_auvs) if j != present[0]]
+    mates, tg = ph["teammates"], ph["targets"]
+    pos[others] = ph["position"][0] + np.stack([mates["dx"][0], mates["dy"][0]], axis=1)
+    pos[present] = ph["position"]
+    found = tg["found"][0] > 0.5
+    t_pos = np.where(found[:, None], np.stack([tg["dx"][0], tg["dy"][0]], axis=1) + ph["position"][0], 0.0)
+    return {"pos": pos, "sonar": ph["sonar"], "time": float(ph["time"][0]), "t_found": found, "t_pos": t_pos,
+            "t_vel": np.stack([tg["vx"][0], tg["vy"][0]], axis=1), "t_age": tg["age"][0],
+            "explored": ph["explored"][0]}
+
+
+def test_decode_team_matches_the_layout():
+    env = auv_hunt_env.parallel_env("two_targets")
+    layout = auv_hunt_env.ObservationLayout("pursuers", env.config)
+    obs, _ = env.reset(seed=2)
+    pol = baselines.make("ipf", env.config)
+    pol.reset(seed=2)
+    for _ in range(60):
+        for keys in (list(obs), ["auv_5", "auv_1", "auv_3"], ["auv_4"]):
+            part = {k: obs[k] for k in keys}
+            view = decode_team(part, layout, env.config.n_auvs)
+            ref = _physical_view(part, layout, env.config.n_auvs)
+            assert view.names == sorted(keys) and view.present.tolist() == sorted(int(k[4:]) for k in keys)
+            for name, want in ref.items():
+                np.testing.assert_array_equal(getattr(view, name), want, err_msg=name)
+            missing = [i for i in range(env.config.n_auvs) if f"auv_{i}" not in part]
+            assert not view.working[missing].any()
+            assert view.unexplored_fraction == 1.0 - view.explored.mean()
+        obs, *_ = env.step(pol.act(obs))
 
 
 # assignment ---------------------------------------------------------------------------------

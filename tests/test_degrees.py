@@ -140,3 +140,95 @@ def test_agent_repulsion():
     push = F.agent_repulsion(np.array([[0.0, 0.0]]), np.array([[0.0, 0.0], [1.75, 0.0], [9.0, 0.0]]),
                              reach=2.5, body=1.0, vmax=0.25)
     np.testing.assert_allclose(push, [[-0.125, 0.0]])
+
+
+# the numba kernels against the plain NumPy expressions they replace (bit for bit) -----------------
+
+def _np_unit(v):
+    n = np.sqrt((v * v).sum(axis=-1, keepdims=True))
+    return np.where(n > 1e-12, v / np.maximum(n, 1e-12), 0.0)
+
+
+def _np_safety_filter(vel, pos, points, valid, body, margin, tau, iterations=4):
+    rel = pos[:, None, :] - points
+    dist = np.sqrt((rel * rel).sum(axis=2))
+    away = rel / np.maximum(dist, 1e-9)[..., None]
+    allowed = np.maximum(0.0, (dist - body - margin) / tau)
+    v, rows = vel.copy(), np.arange(len(vel))
+    for _ in range(iterations):
+        viol = np.where(valid, -(away * v[:, None, :]).sum(axis=2) - allowed, -np.inf)
+        k = viol.argmax(axis=1)
+        worst = viol[rows, k]
+        v = v + np.where(worst > 0, worst, 0.0)[:, None] * away[rows, k]
+    return v
+
+
+def _np_sonar_repulsion(sonar, dirs, body_radius, d1, eta, goal_dist):
+    c = np.maximum(sonar - body_radius, 0.05)
+    mag = np.where(c < d1, eta * (1.0 / c - 1.0 / d1) / (c * c), 0.0)
+    return -(mag[:, :, None] * dirs[None]).sum(axis=1) * (np.minimum(goal_dist / d1, 1.0) ** 2.0)[:, None]
+
+
+def _np_heading_sectors(vel):
+    ang = np.mod(np.arctan2(vel[:, 1], vel[:, 0]), 2 * math.pi)
+    return np.floor(ang / (2 * math.pi / 8) + 1e-9).astype(int) % 8
+
+
+def _np_homodromous_push(pos, vel, radius, min_speed=0.02):
+    m = len(pos)
+    sec = _np_heading_sectors(vel)
+    d = np.abs(sec[:, None] - sec[None, :]) % 8
+    moving = np.sqrt((vel * vel).sum(axis=1)) > min_speed
+    rel = pos[None, :, :] - pos[:, None, :]
+    near = (np.sqrt((rel * rel).sum(axis=2)) < radius) & moving[:, None] & moving[None, :] & ~np.eye(m, dtype=bool)
+    h = _np_unit(vel)
+    left = np.stack([-h[:, 1], h[:, 0]], axis=1)
+    side = (left[:, None, :] * rel).sum(axis=2)
+    tie = np.where(np.arange(m)[:, None] < np.arange(m)[None, :], -1.0, 1.0)
+    s = np.where(np.abs(side) > 1e-6, np.sign(side), tie)
+    return _np_unit(-((near & (np.minimum(d, 8 - d) <= 1)) * s).sum(axis=1)[:, None] * left)
+
+
+def _np_ring_velocity(target, hunters, slots, k, clearance=0.8):
+    rel, srel, seg = hunters - target, slots - target, slots - hunters
+    radius, r = np.sqrt((srel * srel).sum(axis=1)), np.sqrt((rel * rel).sum(axis=1))
+    s = np.clip(-(rel * seg).sum(axis=1) / np.maximum((seg * seg).sum(axis=1), 1e-12), 0.0, 1.0)
+    closest = rel + s[:, None] * seg
+    blocked = np.sqrt((closest * closest).sum(axis=1)) < clearance * radius
+    e_r = _np_unit(rel)
+    e_t = np.stack([-e_r[:, 1], e_r[:, 0]], axis=1)
+    dphi = np.mod(np.arctan2(srel[:, 1], srel[:, 0]) - np.arctan2(rel[:, 1], rel[:, 0]) + math.pi, 2 * math.pi) \
+        - math.pi
+    polar = k * ((radius - r)[:, None] * e_r + (np.maximum(r, radius) * dphi)[:, None] * e_t)
+    return np.where(blocked[:, None], polar, k * seg)
+
+
+def test_kernels_match_the_numpy_expressions_exactly():
+    rng = np.random.default_rng(0)
+    dirs = np.stack([np.cos(np.arange(16) * math.pi / 8), np.sin(np.arange(16) * math.pi / 8)], 1)
+    for t in range(300):
+        n = int(rng.integers(1, 9))
+        pos = rng.uniform(0, 120, (n, 2))
+        vel = rng.normal(0, 0.2, (n, 2))
+        if t % 4 == 0:  # level neighbours, identical headings
+            pos[-1], vel[-1] = pos[0] + [rng.normal(), 0.0], vel[0]
+        q = int(rng.integers(1, 30))
+        pts = pos[:, None] + rng.normal(0, 1.5, (n, q, 2))
+        valid = rng.random((n, q)) < 0.6
+        body = np.where(rng.random((n, q)) < 0.8, 0.5, 1.0)
+        np.testing.assert_array_equal(F.safety_filter(vel, pos, pts, valid, body, 0.4, 1.0),
+                                      _np_safety_filter(vel, pos, pts, valid, body, 0.4, 1.0))
+        sonar, gd = rng.uniform(0.3, 15, (n, 16)), rng.uniform(0, 12, n)
+        np.testing.assert_array_equal(F.sonar_repulsion(sonar, dirs, 0.5, 6.0, 0.3, gd),
+                                      _np_sonar_repulsion(sonar, dirs, 0.5, 6.0, 0.3, gd))
+        np.testing.assert_array_equal(F.homodromous_push(pos, vel, 30.0), _np_homodromous_push(pos, vel, 30.0))
+        target = rng.uniform(0, 120, 2)
+        hunters, slots = target + rng.normal(0, 6, (n, 2)), target + rng.normal(0, 4, (n, 2))
+        np.testing.assert_array_equal(F.ring_velocity(target, hunters, slots, 0.4),
+                                      _np_ring_velocity(target, hunters, slots, 0.4))
+        x = rng.random(int(rng.integers(1, 300)))
+        assert F.mean(x) == x.mean()
+    axes = np.arange(-16, 17) * math.pi / 8  # sector boundaries, and signed zeros
+    vel = np.concatenate([rng.normal(size=(1000, 2)), np.stack([np.cos(axes), np.sin(axes)], 1),
+                          [[0.0, 0.0], [-0.0, 0.0], [0.0, -0.0], [-1.0, -0.0]]])
+    np.testing.assert_array_equal(F.heading_sectors(vel), _np_heading_sectors(vel))
