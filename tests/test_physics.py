@@ -9,7 +9,7 @@ import pytest
 import auv_hunt_env
 from auv_hunt_env import HuntConfig, Polygon
 from auv_hunt_env.geometry import nearest_surface
-from auv_hunt_env.world import current_velocity
+from auv_hunt_env.world import World, current_velocity
 
 CASES = [
     ("dynamic_obstacle", "none", 0),
@@ -182,3 +182,26 @@ def test_collision_fail_ends_episode_at_thin_wall():
     assert infos["auv_0"]["episode"]["collisions"] == 1
     assert infos["auv_0"]["reward_terms"]["collision"] == cfg.reward_collision
     assert env.agents == []
+
+
+def test_bench_env_floor_replays_the_envs_own_world_commands():
+    """scripts/bench_env.py's floor must drive the same physics the env did: replaying the recorded
+    commands on a fresh World of each layout reproduces the env's bodies bit for bit."""
+    import importlib.util
+    from pathlib import Path
+
+    spec = importlib.util.spec_from_file_location("bench_env", Path(__file__).parents[1] / "scripts" / "bench_env.py")
+    bench = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(bench)
+    actions, episodes = bench.record("comparison", 120, seed=0)
+    env = auv_hunt_env.parallel_env("comparison", collision="penalty")
+    env.reset(seed=0)
+    for i in range(120):
+        env.step(actions[i % 256])
+    layout, commands = episodes[-1]
+    world = World(env.config, layout)
+    for cmd in commands:
+        world.step(*cmd)
+    np.testing.assert_array_equal(world.pos, env.world.pos)
+    env_rate, floor_rate = bench.paired_rates("comparison", 120, seed=0, block=50)
+    assert env_rate > 0 and floor_rate > 0
