@@ -14,10 +14,11 @@ from pettingzoo import ParallelEnv
 from .config import HuntConfig
 from .geometry import Sonar
 from .layout import Layout, make_layout
-from .observation import ObservationLayout, fill_pursuer_observations
-from .rules import capture_step, due_breakdowns, pursuer_reward_terms, target_reward_terms
+from .observation import ObservationLayout
+from .perception import Perception
+from .rules import due_breakdowns, pursuer_reward_terms, target_reward_terms
 from .scenarios import make_scenario
-from .sensing import ExploredMap, TeamKnowledge, comm_groups, pair_offsets, ray_directions
+from .sensing import ExploredMap, TeamKnowledge, ray_directions
 from .targets import TargetBehaviour
 from .world import World
 
@@ -164,6 +165,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._index = {n: i for i, n in enumerate(self.auv_names)} | {n: j for j, n in enumerate(self.target_names)}
         self._possible = set(self.possible_agents)
         self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
+        self._all_rows = np.arange(max(cfg.n_auvs, cfg.n_targets))
+        self._all_present = {n: list(range(n)) for n in (cfg.n_auvs, cfg.n_targets)}
         self._no_contacts = [0.0] * cfg.n_auvs  # also the approach gains when unweighted
         self.state_space = self._make_state_space()
         self.np_random, _ = seeding.np_random(None)
@@ -203,7 +206,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.world = World(cfg, self.layout)
         self.polys = self.layout.polys
         self.sonar = Sonar(self._ray_dirs, cfg.sensing_range, self.polys, cfg.area_size)
-        self._comm_range = math.inf if cfg.comm_range is None else float(cfg.comm_range)
         self.explored = ExploredMap(cfg, self.layout.circles, self.polys, 0 if cfg.comm_range is None else cfg.n_auvs)
         self.knowledge = TeamKnowledge(cfg.n_auvs, cfg.n_targets, cfg.sensing_range)
         self.targets = TargetBehaviour(cfg)
@@ -214,16 +216,12 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.n_breakdowns = 0
         self.caught_at = np.full(cfg.n_targets, np.nan)
         self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
-        self.groups = np.zeros(cfg.n_auvs, np.intp)
-        self._sense()
-        self._mark_explored()
-        self.knowledge.update(self._d2, self.world.auv_working, self.world.target_pos, self.world.target_vel, 0.0,
-                              self.groups)
+        self.perception = Perception(cfg, self.sonar, self.explored, self.knowledge, self._layouts["pursuers"])
+        self._perceive(capture=False)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
-        self.agents = self.possible_agents[:]
+        self._set_agents(self.possible_agents[:])
         self._returns = dict.fromkeys(self.agents, 0.0)
-        self._pursuer_obs_all = self._pursuer_observations()
         if self.pursuer_policy is not None and not self.pursuers_learn:
             self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
         self._trail = np.empty((min(cfg.max_cycles, 1023) + 1, *self.world.pos.shape))  # grows by doubling
@@ -237,20 +235,15 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             self.render()
         return obs, infos
 
-    def _sense(self) -> None:
-        """One sonar sweep for every body, the target-AUV geometry and the communication groups."""
-        w = self.world
-        self._previous_groups, self.groups = self.groups, comm_groups(w.auv_pos, w.auv_working, self._comm_range)
-        self._rays = self.sonar.sweep(w.pos, w.obstacle_circles())  # (A + T, R) metres
-        self._rel, self._d2 = pair_offsets(w.target_pos, w.auv_pos)  # (T, A, 2) target minus AUV; (T, A) squared
-
-    def _mark_explored(self) -> int:
-        """Mark what the working AUVs sense on the team's map (and each AUV's
-        view, with a finite communication range); returns the new free cells."""
-        w = self.world
-        if self.explored.n_views:
-            self.explored.mark_views(w.auv_pos, w.auv_working, self.groups, self._previous_groups)
-        return self.explored.mark(w.auv_pos if self.n_breakdowns == 0 else w.auv_pos[w.auv_working])
+    def _perceive(self, capture: bool = True) -> tuple[int, list, list]:
+        """Sonar, target geometry, communication, knowledge, explored map, capture test and the
+        pursuers' observations in one compiled pass; returns (new explored cells, newly found
+        and newly caught targets as lists of bools)."""
+        p = self.perception
+        new_cells, new_found, self.hold, caught = p.run(self.world, self.hold, capture)
+        self._rays, self._rel, self._d2 = p.rays, p.rel, p.d2
+        self._pursuer_obs_all = p.observations  # (A, size), broken AUVs too (for their final step)
+        return new_cells, new_found, caught
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
@@ -281,15 +274,10 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 w.break_auv(i)
                 self.events.append((t, "breakdown", i))
                 self.n_breakdowns += 1
-        self._sense()
-        new_cells = self._mark_explored()
-        new_found = self.knowledge.update(self._d2, w.auv_working, w.target_pos, w.target_vel, t, self.groups).tolist()
+        new_cells, new_found, caught_now = self._perceive()
         n_found = sum(new_found)
         if n_found:
             self.events += [(t, "found", j) for j, new in enumerate(new_found) if new]
-        self.hold, caught_now = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, self.hold,
-                                             d2=self._d2)
-        caught_now = caught_now.tolist()
         n_caught = sum(caught_now)
         for j in [j for j, c in enumerate(caught_now) if c] if n_caught else ():
             w.stop_target(j)
@@ -306,22 +294,20 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         timeout = self.steps >= cfg.max_cycles and not end_all
 
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        if self.pursuers_learn or self.pursuer_policy is not None:
-            self._pursuer_obs_all = self._pursuer_observations()
         obs = self._observations(self.agents)
         index = self._index
         if self.pursuers_learn:
             team, own = pursuer_reward_terms(cfg, n_caught, n_found, new_cells / self.explored.n_free, contacts,
                                              self._approach())
             team_total = sum(team.values())
-            for name in self.agents:
-                if name[0] == "a":
-                    i = index[name]
-                    own_i = own[i]
-                    rewards[name] = team_total + sum(own_i.values())
-                    terms[name] = end_all or (broken_now is not None and broken_now[i])
-                    truncs[name] = timeout
-                    infos[name] = {"reward_terms": {**team, **own_i}}
+            returns = self._returns
+            for name, i in self._active_auvs:
+                own_i = own[i]
+                rewards[name] = r = team_total + sum(own_i.values())
+                returns[name] += r
+                terms[name] = end_all or (broken_now is not None and broken_now[i])
+                truncs[name] = timeout
+                infos[name] = {"reward_terms": {**team, **own_i}}
         if self.targets_learn:
             parts = target_reward_terms(cfg, w.target_free.astype(float), np.array(caught_now, float))
             cols = {k: v.tolist() for k, v in parts.items()}
@@ -330,19 +316,17 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 if name[0] == "t":
                     j = index[name]
                     rewards[name] = total[j]
+                    self._returns[name] += total[j]
                     terms[name] = end_all or caught_now[j]
                     truncs[name] = timeout
                     infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
-        returns = self._returns
-        for name, r in rewards.items():
-            returns[name] += r
         if end_all or timeout:
             stats = self.episode_stats(success)
             for name in infos:  # "r" (own return) and "l" (steps) as Stable-Baselines3's Monitor reports them
-                infos[name]["episode"] = {**stats, "r": returns[name], "l": self.steps}
-            self.agents = []
+                infos[name]["episode"] = {**stats, "r": self._returns[name], "l": self.steps}
+            self._set_agents([])
         elif n_caught or (broken_now is not None and any(broken_now)):
-            self.agents = [a for a in self.agents if not terms[a]]
+            self._set_agents([a for a in self.agents if not terms[a]])
         if self.render_mode == "human":
             self.render()
         return obs, rewards, terms, truncs, infos
@@ -370,7 +354,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         name, or a missing expected agent, raises `ValueError`."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
-        if len(actions) == len(expected) and all(a in actions for a in expected):
+        if actions.keys() == (self._agent_set if expected is self.agents else set(expected)):
             return actions
         unknown = [a for a in actions if a not in expected and a not in known]
         if unknown:
@@ -382,7 +366,10 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
 
     def _commands(self, actions: dict, names: list[str], speed: float) -> np.ndarray:
         """Desired velocities (m/s) of a team from its agents' actions (absent agents: 0)."""
-        present = [k for k, n in enumerate(names) if n in actions]
+        if len(actions) >= len(names) and all(n in actions for n in names):
+            present = self._all_present[len(names)]
+        else:
+            present = [k for k, n in enumerate(names) if n in actions]
         out = np.zeros((len(names), 2))
         if not present:
             return out
@@ -403,7 +390,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 if arr.shape != (2,):
                     raise ValueError(f"action for {names[present[m]]} must have shape (2,), got shape {arr.shape}")
                 values[m] = arr
-        bad = _clip_scale(np.concatenate(values), speed, out, np.array(present, np.intp))
+        rows = self._all_rows[:len(names)] if len(present) == len(names) else np.array(present, np.intp)
+        bad = _clip_scale(np.concatenate(values), speed, out, rows)
         if bad >= 0:
             raise ValueError(f"action for {names[present[bad]]} contains NaN: {values[bad]!r}")
         return out
@@ -422,23 +410,20 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         return self._commands(acts, self.auv_names, cfg.auv_speed)
 
     # observations -------------------------------------------------------------
+    def _set_agents(self, agents: list[str]) -> None:
+        """The agents still in the episode (and the active AUVs with their indices)."""
+        self.agents = agents
+        self._agent_set = set(agents)
+        self._active_auvs = [(a, self._index[a]) for a in agents if a[0] == "a"]
+
     def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         if self.pursuers_learn:
             rows = self._pursuer_obs_all
-            out.update({n: rows[i] for i, n in enumerate(self.auv_names) if n in agents})
+            out.update({n: rows[i] for n, i in self._active_auvs})
         if self.targets_learn:
             rows = self._target_observations()
             out.update({n: rows[j] for j, n in enumerate(self.target_names) if n in agents})
-        return out
-
-    def _pursuer_observations(self) -> np.ndarray:
-        """(A, size) observations of every AUV (broken ones too, for their final step)."""
-        w, kn = self.world, self.knowledge
-        out = np.empty((self.config.n_auvs, self._layouts["pursuers"].size), np.float32)
-        fill_pursuer_observations(out, self._layouts["pursuers"], w.auv_pos, w.auv_vel, w.auv_working,
-                                  self._rays, kn.known, ~w.target_free, kn.pos, kn.vel, kn.seen_at,
-                                  self.explored.coarse_views(), self.groups, w.time)
         return out
 
     def _target_observations(self) -> np.ndarray:
