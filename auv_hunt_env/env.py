@@ -391,7 +391,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                     raise ValueError(f"action for {names[present[m]]} must have shape (2,), got shape {arr.shape}")
                 values[m] = arr
         rows = self._all_rows[:len(names)] if len(present) == len(names) else np.array(present, np.intp)
-        bad = _clip_scale(np.concatenate(values), speed, out, rows)
+        bad = _clip_scale(np.concatenate(values, dtype=np.float64), speed, out, rows)
         if bad >= 0:
             raise ValueError(f"action for {names[present[bad]]} contains NaN: {values[bad]!r}")
         return out

@@ -176,7 +176,7 @@ class World:
             step(dt)
         start = self.auv_pos
         state = np.array([read() for read in self._readers])
-        self.pos, self.vel = state[:, :2], state[:, 2:]
+        self.pos, self.vel = state[:, :2].copy(), state[:, 2:].copy()  # contiguous, as the kernels expect
         self._split()
         if self.dyn_bodies:
             self._move_dynamic()

@@ -233,7 +233,7 @@ class IPF(RingMixin, ScriptedTeam):
             return out
         nu, au = view.unknown_fraction, view.unexplored_fraction
         v = K.degree_pushes(pos, vel, sectors, F.district_unexplored(view.explored, p.n_districts),
-                            p.w_dispersion * F.gain(h_d) if delta < mu else None, p.w_homodromous * F.gain(h_h),
+                            bool(delta < mu), p.w_dispersion * F.gain(h_d), p.w_homodromous * F.gain(h_h),
                             p.w_district * F.gain(h_dd) * nu * au, float(p.homodromous_radius), F.SECTORS, F.MOVING,
                             float(c.area_size), math.isqrt(p.n_districts), p.n_districts)
         out[w] = v * c.auv_speed

@@ -530,12 +530,12 @@ def district_push(pos, area, unexplored, k, n_districts):
 
 
 @njit
-def degree_pushes(pos, vel, sectors, unexplored, w_dispersion, w_homodromous, w_district, radius, n_sectors,
-                  min_speed, area, k, n_districts):
-    """Weighted sum of the three degree pushes (see `ipf.IPF.degree_pushes`); `w_dispersion` None: no
-    dispersion push."""
+def degree_pushes(pos, vel, sectors, unexplored, disperse, w_dispersion, w_homodromous, w_district, radius,
+                  n_sectors, min_speed, area, k, n_districts):
+    """Weighted sum of the three degree pushes (see `ipf.IPF.degree_pushes`); the dispersion push only
+    if `disperse`."""
     v = np.zeros((len(pos), 2))
-    if w_dispersion is not None:
+    if disperse:
         v += w_dispersion * dispersion_push(pos)
     v += w_homodromous * homodromous_push(pos, vel, sectors, radius, n_sectors, min_speed)
     v += w_district * district_push(pos, area, unexplored, k, n_districts)

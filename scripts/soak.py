@@ -273,6 +273,8 @@ def episode_overrides(rng: np.random.Generator, policy: str) -> dict[str, Any]:
         kw["action_type"] = "discrete"
     if policy == "random" and rng.random() < 0.2:
         kw["learners"] = "all"
+    if rng.random() < 0.2:
+        kw["comm_range"] = float(rng.uniform(10.0, 60.0))
     return kw
 
 
@@ -352,6 +354,29 @@ def plan(total: int, seed: int, available: dict[str, bool]) -> list[tuple[str, s
     return jobs
 
 
+def load_code_paths(jobs) -> None:
+    """A few steps of every job's scenario and policy, with each action type and learner mode, so the
+    numba kernels behind them are compiled or loaded before the warm-up memory reading (not counted)."""
+    variants = ({}, {"action_type": "discrete"}, {"learners": "all"}, {"current": "vortex", "comm_range": 30.0})
+    for sc, policy in dict.fromkeys((sc, policy) for sc, policy, _, _ in jobs):
+        for kw in variants if policy in ("random", "nearest") else variants[:1]:
+            env = auv_hunt_env.parallel_env(sc, **kw)
+            team = make_policy(policy, env)
+            targets = HeldRandom(env.config.action_type) if env.targets_learn else None
+            obs, _ = env.reset(seed=0)
+            team.reset(seed=0)
+            if targets is not None:
+                targets.reset(seed=1)
+            for _ in range(5):
+                actions = team.act({a: o for a, o in obs.items() if a.startswith("auv_")})
+                if targets is not None:
+                    actions.update(targets.act({a: o for a, o in obs.items() if a.startswith("target_")}))
+                obs = env.step({a: actions[a] for a in env.agents})[0]
+                if not env.agents:
+                    break
+            env.close()
+
+
 def worker(jobs, args, queue, drain=None) -> Stats:
     """Run `jobs`; progress goes to `queue` (a child process) or to the bar (the main process, which also
     drains the child's progress messages through `drain`)."""
@@ -372,6 +397,7 @@ def worker(jobs, args, queue, drain=None) -> Stats:
                 drain(block=False)
         pending[0] = 0
 
+    load_code_paths(jobs)
     for sc, policy, budget, seed in jobs:
         run_job(sc, policy, budget, seed, stats, args.slop, args.speed_tol, progress)
     stats.rss_mb.setdefault("warm", stats.rss_mb["start"])
