@@ -300,14 +300,15 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             team, own = pursuer_reward_terms(cfg, n_caught, n_found, new_cells / self.explored.n_free, contacts,
                                              self._approach())
             team_total = sum(team.values())
+            active = self._active_auvs
+            rewards = {name: team_total + sum(own[i].values()) for name, i in active}
+            terms = (dict.fromkeys(rewards, end_all) if broken_now is None
+                     else {name: end_all or broken_now[i] for name, i in active})
+            truncs = dict.fromkeys(rewards, timeout)
+            infos = {name: {"reward_terms": {**team, **own[i]}} for name, i in active}
             returns = self._returns
-            for name, i in self._active_auvs:
-                own_i = own[i]
-                rewards[name] = r = team_total + sum(own_i.values())
+            for name, r in rewards.items():
                 returns[name] += r
-                terms[name] = end_all or (broken_now is not None and broken_now[i])
-                truncs[name] = timeout
-                infos[name] = {"reward_terms": {**team, **own_i}}
         if self.targets_learn:
             parts = target_reward_terms(cfg, w.target_free.astype(float), np.array(caught_now, float))
             cols = {k: v.tolist() for k, v in parts.items()}
