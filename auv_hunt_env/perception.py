@@ -47,7 +47,7 @@ class Perception:
         p, e, k = sonar.polygons, explored, knowledge
         self.comm_range = np.inf if cfg.comm_range is None else float(cfg.comm_range)
         s = layout.starts
-        # scalars travel in two arrays (one kernel argument each); the last two floats are set per run
+        # scalars travel in two arrays (one kernel argument each); time, its fraction and `capture` are set per run
         self._floats = np.array([sonar.max_range, sonar.size, k.range2, e.cell, cfg.capture_radius ** 2,
                                  1.0 / layout.size_m, 1.0 / layout.vel_scale, 1.0 / layout.sonar_range,
                                  1.0 / layout.time_limit, self.comm_range, 0.0, 0.0])
