@@ -166,7 +166,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._possible = set(self.possible_agents)
         self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
         self._all_rows = np.arange(max(cfg.n_auvs, cfg.n_targets))
-        self._all_present = {n: list(range(n)) for n in (cfg.n_auvs, cfg.n_targets)}
         self._no_contacts = [0.0] * cfg.n_auvs  # also the approach gains when unweighted
         self.state_space = self._make_state_space()
         self.np_random, _ = seeding.np_random(None)
@@ -355,7 +354,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         name, or a missing expected agent, raises `ValueError`."""
         if not isinstance(actions, dict):
             raise ValueError(f"actions must be a dict of agent name -> action, got {type(actions).__name__}")
-        if actions.keys() == (self._agent_set if expected is self.agents else set(expected)):
+        if actions.keys() == set(expected):
             return actions
         unknown = [a for a in actions if a not in expected and a not in known]
         if unknown:
@@ -367,10 +366,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
 
     def _commands(self, actions: dict, names: list[str], speed: float) -> np.ndarray:
         """Desired velocities (m/s) of a team from its agents' actions (absent agents: 0)."""
-        if len(actions) >= len(names) and all(n in actions for n in names):
-            present = self._all_present[len(names)]
-        else:
-            present = [k for k, n in enumerate(names) if n in actions]
+        present = [k for k, n in enumerate(names) if n in actions]
         out = np.zeros((len(names), 2))
         if not present:
             return out
@@ -414,7 +410,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     def _set_agents(self, agents: list[str]) -> None:
         """The agents still in the episode (and the active AUVs with their indices)."""
         self.agents = agents
-        self._agent_set = set(agents)
         self._active_auvs = [(a, self._index[a]) for a in agents if a[0] == "a"]
 
     def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:

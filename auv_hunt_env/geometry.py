@@ -88,21 +88,23 @@ class Sonar:
         self.max_range = float(max_range)
         self.size = float(size)
         self.polygons = polygons
-        self._ends = np.append(polygons.starts[1:], len(polygons.edges)).astype(np.intp)
+        ends = np.append(polygons.starts[1:], len(polygons.edges)).astype(np.intp)
+        p = polygons
+        # `_sweep`'s arguments after origins and circles (also passed by `perception.Perception`)
+        self.kernel_args = (self.dirs, self.max_range, self.size, p.edges, p.normals, p.offsets, p.starts, ends,
+                            p.centres, p.radii)
 
     def sweep(self, origins: np.ndarray, circles: np.ndarray) -> np.ndarray:
         """Distance along each ray to the first wall or obstacle, capped at the
         range; 0 for an origin inside an obstacle or outside the area. origins (P, 2), circles (C, 3)."""
-        p = self.polygons
         out = np.empty((len(origins), len(self.dirs)))
-        _sweep(np.ascontiguousarray(origins, float), self.dirs, self.max_range, self.size,
-               np.ascontiguousarray(circles, float).reshape(-1, 3), p.edges, p.normals, p.offsets,
-               p.starts, self._ends, p.centres, p.radii, out)
+        _sweep(np.ascontiguousarray(origins, float), np.ascontiguousarray(circles, float).reshape(-1, 3),
+               *self.kernel_args, out)
         return out
 
 
 @numba.njit(cache=True, nogil=True)
-def _sweep(origins, dirs, max_range, size, circles, edges, normals, offsets, starts, ends, centres, radii, out):
+def _sweep(origins, circles, dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii, out):
     """Fill `out` (P, R) with the first-hit distance of each ray (see `Sonar.sweep`).
 
     Circle: o + t d meets |x - c| = r at t = b - sqrt(b^2 - c2), b = (c - o).d,

@@ -14,7 +14,7 @@ from gymnasium import spaces
 
 from .config import HuntConfig
 
-__all__ = ["ObservationLayout", "fill_pursuer_observations", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS"]
+__all__ = ["ObservationLayout", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS"]
 
 TARGET_COLUMNS = ("found", "caught", "dx", "dy", "vx", "vy", "age")  # pursuers' view of each target
 TEAMMATE_COLUMNS = ("working", "dx", "dy", "vx", "vy")  # pursuers' view of each other AUV
@@ -70,9 +70,13 @@ class ObservationLayout:
             lows.append(lo)
             highs.append(hi)
         self.size = start
-        self.starts = {name: s.start for name, (s, _) in self.parts.items()}
         self.low = np.concatenate(lows).astype(np.float32)
         self.high = np.concatenate(highs).astype(np.float32)
+        start = {name: s.start for name, (s, _) in self.parts.items()}
+        if team == "pursuers":  # `_fill_pursuers`' trailing arguments (passed by `perception.Perception`)
+            self.fill_args = (1.0 / self.size_m, 1.0 / self.vel_scale, 1.0 / self.sonar_range, 1.0 / self.time_limit,
+                              start["sonar"], start["targets"], start["teammates"], start["explored"], start["time"],
+                              self.low, self.high)
 
     def space(self) -> spaces.Box:
         return spaces.Box(self.low, self.high, dtype=np.float32)
@@ -115,24 +119,13 @@ class ObservationLayout:
         return out
 
 
-def fill_pursuer_observations(out, lay: ObservationLayout, pos, vel, working, rays, known, caught, known_pos,
-                              known_vel, seen_at, coarse_views, groups, time: float) -> None:
-    """Write every AUV's observation into `out` (A, lay.size) float32 from the
-    world (AUV `pos`, `vel`, `working`, sonar `rays` in metres), what each AUV
-    knows of the targets (`known`, `known_pos`, `known_vel`, `seen_at`, per AUV;
-    `caught` per target), the coarse explored map each AUV sees (one row per
-    AUV, or one shared row) and the communication `groups` (teammates outside
-    an AUV's group read as zeros); clipped to the bounds."""
-    start = lay.starts
-    _fill_pursuers(out, pos, vel, working, rays, known, caught, known_pos, known_vel, seen_at, coarse_views, groups,
-                   time, time / lay.time_limit, 1.0 / lay.size_m, 1.0 / lay.vel_scale, 1.0 / lay.sonar_range,
-                   1.0 / lay.time_limit, start["sonar"], start["targets"], start["teammates"], start["explored"],
-                   start["time"], lay.low, lay.high)
-
-
 @numba.njit(cache=True, nogil=True)
 def _fill_pursuers(out, pos, vel, working, rays, known, caught, kpos, kvel, seen_at, coarse, groups, time, time_frac,
                    inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates, o_explored, o_time, low, high):
+    """Every AUV's observation into `out` (A, size) float32: own state and sonar, what it knows of the
+    targets (`known`, `kpos`, `kvel`, `seen_at` per AUV; `caught` per target), teammates in its
+    communication group (others read as zeros), the coarse map it sees (`coarse`, one row per AUV or
+    one shared row) and the time; clipped to [low, high]."""
     n, n_rays, n_targets = pos.shape[0], rays.shape[1], caught.shape[0]
     for i in range(n):
         row = out[i]

@@ -43,22 +43,11 @@ class Perception:
 
     def __init__(self, cfg: HuntConfig, sonar: Sonar, explored: ExploredMap, knowledge: TeamKnowledge,
                  layout: ObservationLayout):
-        self.cfg, self.explored, self.knowledge, self.layout = cfg, explored, knowledge, layout
-        p, e, k = sonar.polygons, explored, knowledge
+        self.cfg, self.explored, self.layout = cfg, explored, layout
         self.comm_range = np.inf if cfg.comm_range is None else float(cfg.comm_range)
-        s = layout.starts
-        # scalars travel in two arrays (one kernel argument each); time, its fraction and `capture` are set per run
-        self._floats = np.array([sonar.max_range, sonar.size, k.range2, e.cell, cfg.capture_radius ** 2,
-                                 1.0 / layout.size_m, 1.0 / layout.vel_scale, 1.0 / layout.sonar_range,
-                                 1.0 / layout.time_limit, self.comm_range, 0.0, 0.0])
-        self._ints = np.array([cfg.n_auvs, e.n, e._pad, e._stride, cfg.capture_count, cfg.capture_hold_steps,
-                               s["sonar"], s["targets"], s["teammates"], s["explored"], s["time"], 0], np.int64)
-        views = (e._view_flat, e._view_counts, e._view_coarse) if e.n_views else (
-            np.zeros((0, 1), bool), np.zeros((0, 1), np.int64), np.zeros((0, 1), np.float32))
-        self._arrays = (sonar.dirs, p.edges, p.normals, p.offsets, p.starts, sonar._ends, p.centres, p.radii,
-                        k.found, k.sensed, k.known, k.pos, k.vel, k.seen_at, e._win, e._wx, e._wy, e._flat,
-                        e._free_flat, e._coarse_of_cell, e._coarse_explored, e._coarse_free, e._coarse.reshape(-1),
-                        *views, layout.low, layout.high)
+        self._args = (*sonar.kernel_args, self.comm_range, knowledge.range2, *knowledge.arrays, *explored.grid_args,
+                      *explored.team_args, *explored.view_args, cfg.capture_radius ** 2, cfg.capture_count,
+                      cfg.capture_hold_steps, *layout.fill_args)
         n, t = cfg.n_auvs, cfg.n_targets
         self.groups = np.zeros(n, np.int64)
         self.previous_groups = np.zeros(n, np.int64)
@@ -72,35 +61,34 @@ class Perception:
         self.observations = np.empty((cfg.n_auvs, self.layout.size), np.float32)
         new_found = np.zeros(cfg.n_targets, bool)
         self.previous_groups, self.groups = self.groups, self.previous_groups  # the kernel refills `groups`
-        self._floats[-2:] = world.time, world.time / self.layout.time_limit
-        self._ints[-1] = capture
         new_cells, self.rel, self.d2, new_hold, caught = _perceive(
-            world.pos, world.vel, world.moving, world.obstacle_circles(), np.asarray(hold, np.int64), self.groups,
-            self.previous_groups, self.rays, new_found, self.observations, self._floats, self._ints, *self._arrays)
+            world.pos, world.vel, world.moving, cfg.n_auvs, world.obstacle_circles(), world.time,
+            world.time / self.layout.time_limit, capture, np.asarray(hold, np.int64), self.groups,
+            self.previous_groups, self.rays, new_found, self.observations, *self._args)
         self.explored.n_explored += new_cells
         return new_cells, new_found.tolist(), new_hold, caught.tolist()
 
 
 @numba.njit(cache=True, nogil=True)
-def _perceive(pos, vel, moving, circles, hold, groups, previous, rays, new_found, obs, floats, ints,
-              dirs, edges, normals, offsets, starts, ends, centres, radii,
-              found, sensed, known, kpos, kvel, seen_at, win, wx, wy, explored, free, coarse_of, coarse_explored,
-              coarse_free, coarse, views, view_counts, view_coarse, low, high):
+def _perceive(pos, vel, moving, n_auvs, circles, time, time_frac, capture, hold, groups, previous, rays, new_found,
+              obs,
+              dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii,  # Sonar.kernel_args
+              comm_range, range2, found, sensed, known, kpos, kvel, seen_at,  # TeamKnowledge.arrays
+              cell, n, range2_map, pad, stride, win, wx, wy,  # ExploredMap.grid_args
+              explored, free, coarse_of, coarse_explored, coarse_free, coarse,  # ExploredMap.team_args
+              views, v_free, v_coarse_of, view_counts, v_coarse_free, view_coarse,  # ExploredMap.view_args
+              radius2, count, hold_steps,
+              inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates, o_explored, o_time, low, high):
     """`Perception.run` (the groups of the previous step come in `previous`)."""
-    max_range, size, range2, cell, radius2, inv_size = floats[0], floats[1], floats[2], floats[3], floats[4], floats[5]
-    inv_vs, inv_range, inv_tl, comm_range, time, time_frac = floats[6], floats[7], floats[8], floats[9], floats[10], \
-        floats[11]
-    n_auvs, n, pad, stride, count, hold_steps = ints[0], ints[1], ints[2], ints[3], ints[4], ints[5]
-    o_sonar, o_targets, o_mates, o_explored, o_time, capture = ints[6], ints[7], ints[8], ints[9], ints[10], ints[11]
     auv_pos, target_pos, working, free_targets = pos[:n_auvs], pos[n_auvs:], moving[:n_auvs], moving[n_auvs:]
-    _sweep(pos, dirs, max_range, size, circles, edges, normals, offsets, starts, ends, centres, radii, rays)
+    _sweep(pos, circles, dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii, rays)
     rel, d2 = pair_offsets(target_pos, auv_pos)
     groups[:] = comm_groups(auv_pos, working, comm_range)
     if views.shape[0]:
-        _merge_views(groups, previous, views, free, coarse_of, view_counts, coarse_free, view_coarse)
-        _mark_views(auv_pos, working, groups, cell, n, range2, pad, stride, win, wx, wy, views, free, coarse_of,
-                    view_counts, coarse_free, view_coarse)
-    new_cells = _mark(auv_pos[working], cell, n, range2, pad, stride, win, wx, wy, explored, free, coarse_of,
+        _merge_views(groups, previous, views, v_free, v_coarse_of, view_counts, v_coarse_free, view_coarse)
+        _mark_views(auv_pos, working, groups, cell, n, range2_map, pad, stride, win, wx, wy, views, v_free,
+                    v_coarse_of, view_counts, v_coarse_free, view_coarse)
+    new_cells = _mark(auv_pos[working], cell, n, range2_map, pad, stride, win, wx, wy, explored, free, coarse_of,
                       coarse_explored, coarse_free, coarse)
     _sense_targets(d2, working, range2, target_pos, vel[n_auvs:], time, groups, found, sensed, known, kpos, kvel,
                    seen_at, new_found)

@@ -104,17 +104,19 @@ class ExploredMap:
         self._coarse_explored = np.zeros(m * m, np.int64)
         self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
         self.n_views = n_views
-        if n_views:
-            self._view_flat = np.zeros((n_views, len(self._flat)), bool)
-            self._view_counts = np.zeros((n_views, m * m), np.int64)
-            self._view_coarse = np.repeat(self._coarse.reshape(1, -1), n_views, axis=0)
+        self._view_coarse = np.repeat(self._coarse.reshape(1, -1), n_views, axis=0)
+        # kernel arguments (also passed by `perception.Perception`): the window geometry, the team's map,
+        # and the per-AUV views (empty without them), each with the free mask and coarse bookkeeping
+        self.grid_args = (self.cell, self.n, self.range2, self._pad, self._stride, self._win, self._wx, self._wy)
+        self.team_args = (self._flat, self._free_flat, self._coarse_of_cell, self._coarse_explored,
+                          self._coarse_free, self._coarse.reshape(-1))
+        self.view_args = (np.zeros((n_views, len(self._flat)), bool), self._free_flat, self._coarse_of_cell,
+                          np.zeros((n_views, m * m), np.int64), self._coarse_free, self._view_coarse)
 
     def mark(self, positions: np.ndarray) -> int:
         """Mark cells within range of `positions` (P, 2); returns how many free
         cells became explored."""
-        new = _mark(np.ascontiguousarray(positions, float), self.cell, self.n, self.range2, self._pad, self._stride,
-                    self._win, self._wx, self._wy, self._flat, self._free_flat, self._coarse_of_cell,
-                    self._coarse_explored, self._coarse_free, self._coarse.reshape(-1))
+        new = _mark(np.ascontiguousarray(positions, float), *self.grid_args, *self.team_args)
         self.n_explored += new
         return new
 
@@ -123,11 +125,8 @@ class ExploredMap:
         """Update every AUV's view (`n_views` AUVs): groups that joined since
         `previous_groups` pool their views, then each working AUV's cells within
         range land in the views of its whole group."""
-        args = (self._view_flat, self._free_flat, self._coarse_of_cell, self._view_counts, self._coarse_free,
-                self._view_coarse)
-        _merge_views(groups, previous_groups, *args)
-        _mark_views(np.ascontiguousarray(positions, float), working, groups, self.cell, self.n, self.range2,
-                    self._pad, self._stride, self._win, self._wx, self._wy, *args)
+        _merge_views(groups, previous_groups, *self.view_args)
+        _mark_views(np.ascontiguousarray(positions, float), working, groups, *self.grid_args, *self.view_args)
 
     def coarse_views(self) -> np.ndarray:
         """(n_views or 1, map_cells**2) coarse explored fractions each AUV sees (one shared row without views)."""
@@ -160,6 +159,7 @@ class TeamKnowledge:
         self.pos = np.zeros((n_auvs, n_targets, 2))
         self.vel = np.zeros((n_auvs, n_targets, 2))
         self.seen_at = np.zeros((n_auvs, n_targets))
+        self.arrays = (self.found, self.sensed, self.known, self.pos, self.vel, self.seen_at)  # updated in place
 
     def update(self, d2: np.ndarray, working: np.ndarray, target_pos: np.ndarray, target_vel: np.ndarray,
                time: float, groups: np.ndarray) -> np.ndarray:
@@ -167,8 +167,7 @@ class TeamKnowledge:
         distances `d2` (T, A), then share within the communication `groups`
         (A,); returns the newly found mask."""
         new = np.zeros(len(self.found), bool)
-        _sense_targets(d2, working, self.range2, target_pos, target_vel, time, groups, self.found, self.sensed,
-                       self.known, self.pos, self.vel, self.seen_at, new)
+        _sense_targets(d2, working, self.range2, target_pos, target_vel, time, groups, *self.arrays, new)
         return new
 
 
