@@ -16,7 +16,7 @@ from .geometry import Sonar
 from .layout import Layout, make_layout
 from .observation import ObservationLayout
 from .perception import Perception
-from .rules import due_breakdowns, pursuer_reward_terms, target_reward_terms
+from .rules import due_breakdowns, pursuer_own_terms, pursuer_team_terms, target_reward_terms
 from .scenarios import make_scenario
 from .sensing import ExploredMap, TeamKnowledge, ray_directions
 from .targets import TargetBehaviour
@@ -30,6 +30,9 @@ DISCRETE_HEADINGS = np.vstack(
 )
 
 
+_NUMERIC = frozenset(np.dtype(c) for c in "bBhHiIlLqQefdg")  # the integer and float dtypes
+
+
 def _plain(a: Any) -> bool:
     """A list or tuple of two real numbers (not bools), convertible without surprises."""
     return isinstance(a, (list, tuple)) and len(a) == 2 and all(
@@ -37,12 +40,33 @@ def _plain(a: Any) -> bool:
         and (not isinstance(x, int) or abs(x) < 2**63) for x in a)
 
 
+def _continuous_action(name: str, a: Any) -> np.ndarray:
+    """`a` as a real array of shape (2,); `ValueError` naming agent `name` otherwise."""
+    if type(a) is np.ndarray and a.dtype.kind in "iuf" and a.shape == (2,):
+        return a
+    arr = np.asarray(a) if _plain(a) else None
+    if arr is None or arr.dtype.kind not in "iuf":
+        raise ValueError(f"action for {name} must be 2 real numbers, got {a!r}")
+    return arr
+
+
+def _stacked(values: list) -> np.ndarray | None:
+    """(N, 2) float64 stack of `values` if every one is a real numpy array of shape (2,), else None."""
+    if set(map(type, values)) != {np.ndarray} or not {a.dtype for a in values} <= _NUMERIC:
+        return None
+    try:
+        flat = np.array(values, np.float64)
+    except ValueError:  # shapes differ
+        return None
+    return flat if flat.shape == (len(values), 2) else None
+
+
 @numba.njit(cache=True, nogil=True)
 def _clip_scale(flat: np.ndarray, speed: float, out: np.ndarray, rows: np.ndarray) -> int:
-    """Clip each action (x, y) of `flat` (2N,) to [-1, 1], scale it to at most
+    """Clip each action (x, y) of `flat` (N, 2) to [-1, 1], scale it to at most
     unit length, then to m/s, into `out[rows[k]]`; the first action holding NaN, or -1."""
     for k in range(rows.shape[0]):
-        x, y = float(flat[2 * k]), float(flat[2 * k + 1])
+        x, y = flat[k, 0], flat[k, 1]
         if math.isnan(x) or math.isnan(y):
             return k
         x, y = min(max(x, -1.0), 1.0), min(max(y, -1.0), 1.0)
@@ -167,6 +191,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._breakdowns_possible = bool(cfg.breakdowns) or cfg.breakdown_rate > 0
         self._all_rows = np.arange(max(cfg.n_auvs, cfg.n_targets))
         self._no_contacts = [0.0] * cfg.n_auvs  # also the approach gains when unweighted
+        quiet = pursuer_own_terms(cfg, self._no_contacts, self._no_contacts)
+        self._quiet_terms = quiet, [sum(t.values()) for t in quiet]  # most steps: no contact, approach unweighted
         self.state_space = self._make_state_space()
         self.np_random, _ = seeding.np_random(None)
         self.world: World | None = None
@@ -209,13 +235,14 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.knowledge = TeamKnowledge(cfg.n_auvs, cfg.n_targets, cfg.sensing_range)
         self.targets = TargetBehaviour(cfg)
         self.targets.reset(rng)
-        self.hold = np.zeros(cfg.n_targets, int)
         self.steps = 0
         self.n_collisions = 0
         self.n_breakdowns = 0
         self.caught_at = np.full(cfg.n_targets, np.nan)
         self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
-        self.perception = Perception(cfg, self.sonar, self.explored, self.knowledge, self._layouts["pursuers"])
+        self.perception = Perception(cfg, self.sonar, self.explored, self.knowledge, self._layouts["pursuers"],
+                                     None if self.targets_learn else self.targets)
+        self.hold = self.perception.hold  # (T,) capture hold counts, updated in place
         self._perceive(capture=False)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
@@ -228,21 +255,19 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._trail_len = 1
         if self._renderer is not None:
             self._renderer.reset()
-        obs = self._observations(self.agents)
+        obs = self._observations()
         infos = {a: {} for a in self.agents}
         if self.render_mode == "human":
             self.render()
         return obs, infos
 
-    def _perceive(self, capture: bool = True) -> tuple[int, list, list]:
+    def _perceive(self, capture: bool = True) -> tuple[int, int, int]:
         """Sonar, target geometry, communication, knowledge, explored map, capture test and the
-        pursuers' observations in one compiled pass; returns (new explored cells, newly found
-        and newly caught targets as lists of bools)."""
-        p = self.perception
-        new_cells, new_found, self.hold, caught = p.run(self.world, self.hold, capture)
-        self._rays, self._rel, self._d2 = p.rays, p.rel, p.d2
-        self._pursuer_obs_all = p.observations  # (A, size), broken AUVs too (for their final step)
-        return new_cells, new_found, caught
+        pursuers' observations in one compiled pass (`Perception.run`); returns the numbers of
+        newly explored cells, newly found and newly caught targets."""
+        counts = self.perception.run(self.world, capture)
+        self._pursuer_obs_all = self.perception.observations  # (A, size), broken AUVs too (for their final step)
+        return counts
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
@@ -250,15 +275,16 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             raise RuntimeError("call reset() before step()")
         if not self.agents:
             raise RuntimeError("the episode has ended: call reset()")
-        cfg, w = self.config, self.world
-        actions = self._active_actions(actions, self.agents, self.possible_agents)
+        cfg, w, p = self.config, self.world, self.perception
+        if not (type(actions) is dict and actions.keys() == self._agent_set):
+            actions = self._active_actions(actions, self.agents, self.possible_agents)
         if self.targets_learn:  # validated before the pursuer policy runs, so a rejected call changes nothing
-            target_cmd = self._commands(actions, self.target_names, cfg.target_speed)
-        auv_cmd = (self._commands(actions, self.auv_names, cfg.auv_speed) if self.pursuers_learn
+            target_cmd = self._commands(actions, self._active_targets, cfg.n_targets, cfg.target_speed)
+        auv_cmd = (self._commands(actions, self._active_auvs, cfg.n_auvs, cfg.auv_speed) if self.pursuers_learn
                    else self._scripted_pursuers())
         if not self.targets_learn:
-            target_cmd = self.targets.act(self.np_random, self._rel, self._d2, w.auv_working,
-                                          self._rays[cfg.n_auvs:], self._ray_dirs)
+            target_cmd = self.targets.act(self.np_random, p.rel, p.d2, w.auv_working, p.rays[cfg.n_auvs:],
+                                          self._ray_dirs)
         contacts_set = w.step(auv_cmd, target_cmd)
         self.steps += 1
         t = w.time
@@ -273,12 +299,10 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 w.break_auv(i)
                 self.events.append((t, "breakdown", i))
                 self.n_breakdowns += 1
-        new_cells, new_found, caught_now = self._perceive()
-        n_found = sum(new_found)
+        new_cells, n_found, n_caught = self._perceive()
         if n_found:
-            self.events += [(t, "found", j) for j, new in enumerate(new_found) if new]
-        n_caught = sum(caught_now)
-        for j in [j for j, c in enumerate(caught_now) if c] if n_caught else ():
+            self.events += [(t, "found", int(j)) for j in np.flatnonzero(p.new_found)]
+        for j in map(int, np.flatnonzero(p.caught)) if n_caught else ():
             w.stop_target(j)
             self.caught_at[j] = t
             self.events.append((t, "caught", j))
@@ -293,14 +317,13 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         timeout = self.steps >= cfg.max_cycles and not end_all
 
         rewards, terms, truncs, infos = {}, {}, {}, {}
-        obs = self._observations(self.agents)
-        index = self._index
+        obs = self._observations()
         if self.pursuers_learn:
-            team, own = pursuer_reward_terms(cfg, n_caught, n_found, new_cells / self.explored.n_free, contacts,
-                                             self._approach())
+            team = pursuer_team_terms(cfg, n_caught, n_found, new_cells / self.explored.n_free)
+            own, own_total = self._own_terms(contacts, self._approach())
             team_total = sum(team.values())
             active = self._active_auvs
-            rewards = {name: team_total + sum(own[i].values()) for name, i in active}
+            rewards = {name: team_total + own_total[i] for name, i in active}
             terms = (dict.fromkeys(rewards, end_all) if broken_now is None
                      else {name: end_all or broken_now[i] for name, i in active})
             truncs = dict.fromkeys(rewards, timeout)
@@ -309,17 +332,16 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             for name, r in rewards.items():
                 returns[name] += r
         if self.targets_learn:
-            parts = target_reward_terms(cfg, w.target_free.astype(float), np.array(caught_now, float))
+            caught_now = p.caught.tolist()
+            parts = target_reward_terms(cfg, w.target_free.astype(float), p.caught.astype(float))
             cols = {k: v.tolist() for k, v in parts.items()}
             total = sum(parts.values()).tolist()
-            for name in self.agents:
-                if name[0] == "t":
-                    j = index[name]
-                    rewards[name] = total[j]
-                    self._returns[name] += total[j]
-                    terms[name] = end_all or caught_now[j]
-                    truncs[name] = timeout
-                    infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
+            for name, j in self._active_targets:
+                rewards[name] = total[j]
+                self._returns[name] += total[j]
+                terms[name] = end_all or caught_now[j]
+                truncs[name] = timeout
+                infos[name] = {"reward_terms": {k: c[j] for k, c in cols.items()}}
         if end_all or timeout:
             stats = self.episode_stats(success)
             for name in infos:  # "r" (own return) and "l" (steps) as Stable-Baselines3's Monitor reports them
@@ -364,33 +386,28 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             raise ValueError(f"missing actions for active agent(s) {missing}")
         return {a: actions[a] for a in expected}
 
-    def _commands(self, actions: dict, names: list[str], speed: float) -> np.ndarray:
-        """Desired velocities (m/s) of a team from its agents' actions (absent agents: 0)."""
-        present = [k for k, n in enumerate(names) if n in actions]
-        out = np.zeros((len(names), 2))
-        if not present:
+    def _commands(self, actions: dict, active: list[tuple[str, int]], n: int, speed: float) -> np.ndarray:
+        """Desired velocities (n, 2) in m/s of a team from the actions of its `active`
+        (name, row) agents; the other rows are 0."""
+        out = np.zeros((n, 2))
+        if not active:
             return out
-        values = [actions[names[k]] for k in present]
+        values = [actions[name] for name, _ in active]
         if self.config.action_type == "discrete":
-            for k, a in zip(present, values):
+            for (name, i), a in zip(active, values):
                 if isinstance(a, np.ndarray) and a.size == 1:
                     a = a.reshape(()).item()
                 if isinstance(a, (bool, np.bool_)) or not isinstance(a, (int, np.integer)) or not 0 <= a < 9:
-                    raise ValueError(f"action for {names[k]} must be an integer in [0, 8], got {a!r}")
-                out[k] = DISCRETE_HEADINGS[int(a)]
+                    raise ValueError(f"action for {name} must be an integer in [0, 8], got {a!r}")
+                out[i] = DISCRETE_HEADINGS[int(a)]
             return out * speed
-        for m, a in enumerate(values):
-            if type(a) is not np.ndarray or a.dtype.kind not in "iuf" or a.shape != (2,):
-                arr = np.asarray(a) if _plain(a) else None
-                if arr is None or arr.dtype.kind not in "iuf":
-                    raise ValueError(f"action for {names[present[m]]} must be 2 real numbers, got {a!r}")
-                if arr.shape != (2,):
-                    raise ValueError(f"action for {names[present[m]]} must have shape (2,), got shape {arr.shape}")
-                values[m] = arr
-        rows = self._all_rows[:len(names)] if len(present) == len(names) else np.array(present, np.intp)
-        bad = _clip_scale(np.concatenate(values, dtype=np.float64), speed, out, rows)
+        flat = _stacked(values)
+        if flat is None:  # lists, tuples or odd arrays: check each
+            flat = np.array([_continuous_action(name, a) for (name, _), a in zip(active, values)], np.float64)
+        rows = self._all_rows[:n] if len(active) == n else np.array([i for _, i in active], np.intp)
+        bad = _clip_scale(flat, speed, out, rows)
         if bad >= 0:
-            raise ValueError(f"action for {names[present[bad]]} contains NaN: {values[bad]!r}")
+            raise ValueError(f"action for {active[bad][0]} contains NaN: {values[bad]!r}")
         return out
 
     def _scripted_pursuers(self) -> np.ndarray:
@@ -398,41 +415,42 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         cfg = self.config
         if self.pursuer_policy is None:
             return np.zeros((cfg.n_auvs, 2))
-        working = [n for i, n in enumerate(self.auv_names) if self.world.auv_working[i]]
-        acts = self.pursuer_policy.act({n: self._pursuer_obs_all[self.auv_names.index(n)] for n in working})
+        working = [(n, i) for i, n in enumerate(self.auv_names) if self.world.auv_working[i]]
+        acts = self.pursuer_policy.act({n: self._pursuer_obs_all[i] for n, i in working})
         try:
-            acts = self._active_actions(acts, working, self.auv_names)
+            acts = self._active_actions(acts, [n for n, _ in working], self.auv_names)
         except ValueError as e:
             raise ValueError(f"pursuer_policy returned bad actions: {e}") from None
-        return self._commands(acts, self.auv_names, cfg.auv_speed)
+        return self._commands(acts, working, cfg.n_auvs, cfg.auv_speed)
 
     # observations -------------------------------------------------------------
     def _set_agents(self, agents: list[str]) -> None:
-        """The agents still in the episode (and the active AUVs with their indices)."""
+        """The agents still in the episode (and the active AUVs and targets with their indices)."""
         self.agents = agents
+        self._agent_set = set(agents)
         self._active_auvs = [(a, self._index[a]) for a in agents if a[0] == "a"]
+        self._active_targets = [(a, self._index[a]) for a in agents if a[0] == "t"]
 
-    def _observations(self, agents: list[str]) -> dict[str, np.ndarray]:
+    def _observations(self) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         if self.pursuers_learn:
             rows = self._pursuer_obs_all
             out.update({n: rows[i] for n, i in self._active_auvs})
         if self.targets_learn:
             rows = self._target_observations()
-            out.update({n: rows[j] for j, n in enumerate(self.target_names) if n in agents})
+            out.update({n: rows[j] for n, j in self._active_targets})
         return out
 
     def _target_observations(self) -> np.ndarray:
-        cfg, w, lay = self.config, self.world, self._layouts["targets"]
-        p, v = w.target_pos, w.target_vel
+        cfg, w, lay, seen = self.config, self.world, self._layouts["targets"], self.perception
         size, vs = cfg.area_size, lay.vel_scale
         out = np.empty((cfg.n_targets, lay.size), np.float32)
         part = lay.parts
-        out[:, part["position"][0]] = p * (2.0 / size) - 1.0
-        out[:, part["velocity"][0]] = v * (1.0 / vs)
-        out[:, part["sonar"][0]] = self._rays[cfg.n_auvs:] * (1.0 / cfg.sensing_range)
-        rel = -self._rel  # (T, A, 2) AUV minus target
-        sensed = ((self._d2 <= cfg.target_sensing_range ** 2) & w.auv_working[None]).astype(float)
+        out[:, part["position"][0]] = w.target_pos * (2.0 / size) - 1.0
+        out[:, part["velocity"][0]] = w.target_vel * (1.0 / vs)
+        out[:, part["sonar"][0]] = seen.rays[cfg.n_auvs:] * (1.0 / cfg.sensing_range)
+        rel = -seen.rel  # (T, A, 2) AUV minus target
+        sensed = ((seen.d2 <= cfg.target_sensing_range ** 2) & w.auv_working[None]).astype(float)
         tab = np.empty((cfg.n_targets, cfg.n_auvs, 5))
         tab[:, :, 0] = sensed
         tab[:, :, 1:3] = rel * (sensed[..., None] / size)
@@ -442,6 +460,13 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         np.maximum(out, lay.low, out=out)
         np.minimum(out, lay.high, out=out)
         return out
+
+    def _own_terms(self, contacts: list[float], approach: list[float]) -> tuple[list[dict], list[float]]:
+        """Each AUV's own reward terms and their sums."""
+        if contacts is approach is self._no_contacts:
+            return self._quiet_terms
+        own = pursuer_own_terms(self.config, contacts, approach)
+        return own, [sum(t.values()) for t in own]
 
     def _approach(self) -> list[float]:
         """Metres each AUV got closer to its nearest known free target this step."""

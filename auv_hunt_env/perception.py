@@ -28,50 +28,65 @@ from .sensing import (
     comm_groups,
     pair_offsets,
 )
+from .targets import TargetBehaviour, _demands
 
 __all__ = ["Perception"]
 
 
 class Perception:
     """Binds one episode's sonar, explored map, team knowledge and observation
-    layout; `run(world, hold, capture)` perceives the world as it is now.
+    layout; `run(world, capture)` perceives the world as it is now.
 
-    After a run: `rays` (A + T, R) metres, `rel` (T, A, 2) target minus AUV,
-    `d2` (T, A) squared distances, `groups` (A,) communication groups (and
-    `previous_groups`), `observations` (A, size) float32, a fresh array each run.
+    Updated in place by each run: `rays` (A + T, R) metres, `rel` (T, A, 2)
+    target minus AUV, `d2` (T, A) squared distances, `groups` (A,)
+    communication groups (and `previous_groups`), `hold` (T,) capture hold
+    counts, `new_found` and `caught` (T,) the targets newly found and newly
+    caught. `observations` (A, size) float32 is a fresh array each run.
+    With the built-in `targets`, a run also plans their next demands
+    (`TargetBehaviour.planned`) when no random draw comes before them.
     """
 
     def __init__(self, cfg: HuntConfig, sonar: Sonar, explored: ExploredMap, knowledge: TeamKnowledge,
-                 layout: ObservationLayout):
-        self.cfg, self.explored, self.layout = cfg, explored, layout
+                 layout: ObservationLayout, targets: TargetBehaviour | None = None):
+        self.cfg, self.explored, self.layout, self.targets = cfg, explored, layout, targets
         self.comm_range = np.inf if cfg.comm_range is None else float(cfg.comm_range)
-        self._args = (*sonar.kernel_args, self.comm_range, knowledge.range2, *knowledge.arrays, *explored.grid_args,
-                      *explored.team_args, *explored.view_args, cfg.capture_radius ** 2, cfg.capture_count,
-                      cfg.capture_hold_steps, *layout.fill_args)
         n, t = cfg.n_auvs, cfg.n_targets
-        self.groups = np.zeros(n, np.int64)
-        self.previous_groups = np.zeros(n, np.int64)
         self.rays = np.zeros((n + t, cfg.n_rays))
+        self.rel, self.d2 = np.zeros((t, n, 2)), np.zeros((t, n))
+        self.groups, self.previous_groups = np.zeros(n, np.int64), np.zeros(n, np.int64)
+        self.hold = np.zeros(t, np.int64)
+        self.new_found, self.caught = np.zeros(t, bool), np.zeros(t, bool)
+        self._target_args = (targets.range2, cfg.target_speed) if targets else (0.0, 0.0)
+        self._args = (n, self.rays, self.rel, self.d2, self.groups, self.previous_groups, self.hold, self.new_found,
+                      self.caught, *sonar.kernel_args, self.comm_range, knowledge.range2, *knowledge.arrays,
+                      *explored.grid_args, *explored.team_args, *explored.view_args, cfg.capture_radius ** 2,
+                      cfg.capture_count, cfg.capture_hold_steps, *layout.fill_args)
 
-    def run(self, world, hold: np.ndarray, capture: bool = True) -> tuple[int, list, np.ndarray, list]:
-        """Perceive `world` at its current time; returns (newly explored free
-        cells, newly found targets, new capture hold counts, newly caught targets)
-        (lists of bools per target; `capture=False`: no capture test, hold 0)."""
-        cfg = self.cfg
+    def run(self, world, capture: bool = True) -> tuple[int, int, int]:
+        """Perceive `world` at its current time; returns the numbers of newly
+        explored free cells, newly found targets and newly caught targets
+        (`capture=False`: no capture test, all hold counts 0)."""
+        cfg, targets = self.cfg, self.targets
         self.observations = np.empty((cfg.n_auvs, self.layout.size), np.float32)
-        new_found = np.zeros(cfg.n_targets, bool)
-        self.previous_groups, self.groups = self.groups, self.previous_groups  # the kernel refills `groups`
-        new_cells, self.rel, self.d2, new_hold, caught = _perceive(
-            world.pos, world.vel, world.moving, cfg.n_auvs, world.obstacle_circles(), world.time,
-            world.time / self.layout.time_limit, capture, np.asarray(hold, np.int64), self.groups,
-            self.previous_groups, self.rays, new_found, self.observations, *self._args)
-        self.explored.n_explored += new_cells
-        return new_cells, new_found.tolist(), new_hold, caught.tolist()
+        plan = targets is not None and not targets.draws_next()
+        demands = np.empty((cfg.n_targets if plan else 0, 2))
+        counts = _perceive(world.pos, world.vel, world.moving, world.obstacle_circles(), world.time,
+                           world.time / self.layout.time_limit, capture, self.observations, demands,
+                           *((targets.heading, targets.speed) if plan else (_NONE, _NONE)), *self._target_args,
+                           *self._args)
+        if plan:
+            targets.planned = demands
+        self.explored.n_explored += counts[0]
+        return counts
+
+
+_NONE = np.zeros(0)
 
 
 @numba.njit(cache=True, nogil=True)
-def _perceive(pos, vel, moving, n_auvs, circles, time, time_frac, capture, hold, groups, previous, rays, new_found,
-              obs,
+def _perceive(pos, vel, moving, circles, time, time_frac, capture, obs,
+              demands, heading, speed, target_range2, flee_speed,  # TargetBehaviour's, when `demands` has rows
+              n_auvs, rays, rel, d2, groups, previous, hold, new_found, caught,  # Perception's own arrays
               dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii,  # Sonar.kernel_args
               comm_range, range2, found, sensed, known, kpos, kvel, seen_at,  # TeamKnowledge.arrays
               cell, n, range2_map, pad, stride, win, wx, wy,  # ExploredMap.grid_args
@@ -79,10 +94,11 @@ def _perceive(pos, vel, moving, n_auvs, circles, time, time_frac, capture, hold,
               views, v_free, v_coarse_of, view_counts, v_coarse_free, view_coarse,  # ExploredMap.view_args
               radius2, count, hold_steps,
               inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates, o_explored, o_time, low, high):
-    """`Perception.run` (the groups of the previous step come in `previous`)."""
+    """`Perception.run`."""
     auv_pos, target_pos, working, free_targets = pos[:n_auvs], pos[n_auvs:], moving[:n_auvs], moving[n_auvs:]
     _sweep(pos, circles, dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii, rays)
-    rel, d2 = pair_offsets(target_pos, auv_pos)
+    pair_offsets(target_pos, auv_pos, rel, d2)
+    previous[:] = groups
     groups[:] = comm_groups(auv_pos, working, comm_range)
     if views.shape[0]:
         _merge_views(groups, previous, views, v_free, v_coarse_of, view_counts, v_coarse_free, view_coarse)
@@ -90,14 +106,19 @@ def _perceive(pos, vel, moving, n_auvs, circles, time, time_frac, capture, hold,
                     v_coarse_of, view_counts, v_coarse_free, view_coarse)
     new_cells = _mark(auv_pos[working], cell, n, range2_map, pad, stride, win, wx, wy, explored, free, coarse_of,
                       coarse_explored, coarse_free, coarse)
+    new_found[:] = False
     _sense_targets(d2, working, range2, target_pos, vel[n_auvs:], time, groups, found, sensed, known, kpos, kvel,
                    seen_at, new_found)
     if capture:
-        new_hold, caught = _capture(d2, working, free_targets, target_pos, auv_pos, radius2, count, hold, hold_steps)
+        n_caught = _capture(d2, working, free_targets, target_pos, auv_pos, radius2, count, hold_steps, hold, caught)
     else:
-        new_hold, caught = np.zeros_like(hold), np.zeros(len(hold), np.bool_)
+        hold[:] = 0
+        caught[:] = False
+        n_caught = 0
     seen = view_coarse if views.shape[0] else coarse.reshape((1, coarse.shape[0]))
     _fill_pursuers(obs, auv_pos, vel[:n_auvs], working, rays, known, ~free_targets | caught, kpos, kvel, seen_at,
                    seen, groups, time, time_frac, inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates,
                    o_explored, o_time, low, high)
-    return new_cells, rel, d2, new_hold, caught
+    if demands.shape[0]:
+        _demands(heading, speed, rel, d2, working, rays[n_auvs:], dirs, target_range2, flee_speed, demands)
+    return new_cells, new_found.sum(), n_caught

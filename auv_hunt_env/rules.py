@@ -9,7 +9,8 @@ import numpy as np
 
 from .config import HuntConfig
 
-__all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_reward_terms", "target_reward_terms"]
+__all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_team_terms", "pursuer_own_terms",
+           "target_reward_terms"]
 
 
 @numba.njit(cache=True, nogil=True)
@@ -35,23 +36,28 @@ def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=N
     if d2 is None:
         d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
         d2 = (d * d).sum(axis=2)
-    return _capture(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count,
-                    np.asarray(hold), cfg.capture_hold_steps)
+    new_hold, caught = np.array(hold, np.int64), np.zeros(len(target_pos), bool)
+    _capture(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count, cfg.capture_hold_steps,
+             new_hold, caught)
+    return new_hold, caught
 
 
 @numba.njit(cache=True, nogil=True)
-def _capture(d2, working, free, target_pos, auv_pos, radius2, count, hold, hold_steps):
-    """(new hold counts, newly caught mask) of `capture_step`."""
-    new_hold = np.zeros(d2.shape[0], np.int64)
-    caught = np.zeros(d2.shape[0], np.bool_)
+def _capture(d2, working, free, target_pos, auv_pos, radius2, count, hold_steps, hold, caught) -> int:
+    """`capture_step` in place: advance the hold counts `hold`, fill the newly
+    caught mask `caught`; returns how many targets were caught."""
+    n_caught = 0
     for j in range(d2.shape[0]):
-        if not free[j]:
-            continue
-        near = np.flatnonzero((d2[j] <= radius2) & working)
-        if len(near) >= count and encircled(target_pos[j], auv_pos[near]):
-            new_hold[j] = hold[j] + 1
-            caught[j] = new_hold[j] >= hold_steps
-    return new_hold, caught
+        caught[j] = False
+        if free[j]:
+            near = np.flatnonzero((d2[j] <= radius2) & working)
+            if len(near) >= count and encircled(target_pos[j], auv_pos[near]):
+                hold[j] += 1
+                caught[j] = hold[j] >= hold_steps
+                n_caught += caught[j]
+                continue
+        hold[j] = 0
+    return n_caught
 
 
 def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.random.Generator) -> np.ndarray:
@@ -66,19 +72,20 @@ def due_breakdowns(cfg: HuntConfig, time: float, working: np.ndarray, rng: np.ra
     return out & working
 
 
-def pursuer_reward_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float,
-                         contacts: list[float], approach: list[float]) -> tuple[dict[str, float], list[dict]]:
-    """Named reward terms for the pursuers: (team terms shared by all, each AUV's
-    own terms from its `contacts` (0/1) and `approach` (m) entries)."""
-    team = {
+def pursuer_team_terms(cfg: HuntConfig, n_caught: int, n_found: int, new_explored: float) -> dict[str, float]:
+    """Named reward terms every pursuer shares this step."""
+    return {
         "capture": cfg.reward_capture * n_caught,
         "detection": cfg.reward_detection * n_found,
         "explore": cfg.reward_explore * new_explored,
         "time": cfg.reward_time,
     }
+
+
+def pursuer_own_terms(cfg: HuntConfig, contacts: list[float], approach: list[float]) -> list[dict[str, float]]:
+    """Each AUV's own named reward terms from its `contacts` (0/1) and `approach` (m) entries."""
     wc, wa = cfg.reward_collision, cfg.reward_approach
-    own = [{"collision": wc * c, "approach": wa * a} for c, a in zip(contacts, approach)]
-    return team, own
+    return [{"collision": wc * c, "approach": wa * a} for c, a in zip(contacts, approach)]
 
 
 def target_reward_terms(cfg: HuntConfig, alive: np.ndarray, caught_now: np.ndarray) -> dict[str, np.ndarray]:

@@ -21,16 +21,13 @@ def ray_directions(n_rays: int) -> np.ndarray:
 
 
 @numba.njit(cache=True, nogil=True)
-def pair_offsets(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-    """(a[j] - b[i] for every pair (j, i), shape (J, I, 2); their squared lengths (J, I))."""
-    rel = np.empty((a.shape[0], b.shape[0], 2))
-    d2 = np.empty((a.shape[0], b.shape[0]))
+def pair_offsets(a: np.ndarray, b: np.ndarray, rel: np.ndarray, d2: np.ndarray) -> None:
+    """Fill `rel` (J, I, 2) with a[j] - b[i] for every pair (j, i) and `d2` (J, I) with their squared lengths."""
     for j in range(a.shape[0]):
         for i in range(b.shape[0]):
             x, y = a[j, 0] - b[i, 0], a[j, 1] - b[i, 1]
             rel[j, i, 0], rel[j, i, 1] = x, y
             d2[j, i] = x * x + y * y
-    return rel, d2
 
 
 @numba.njit(cache=True, nogil=True)

@@ -31,7 +31,12 @@ def widest_gap_bisector(bearings: np.ndarray) -> float:
 
 
 class TargetBehaviour:
-    """Velocity demands for every target; uncooperative, seeded by the env's rng."""
+    """Velocity demands for every target; uncooperative, seeded by the env's rng.
+
+    `planned` may hold the demands of the next `act` computed ahead from the
+    same inputs (by `perception.Perception`, when `draws_next()` is False: no
+    random draw comes first); `act` then returns them.
+    """
 
     def __init__(self, cfg: HuntConfig):
         self.cfg = cfg
@@ -43,15 +48,24 @@ class TargetBehaviour:
         self.heading = rng.uniform(0, 2 * math.pi, n)
         self.speed = rng.uniform(0, self.cfg.target_wander_speed, n)
         self.step_count = 0
+        self.planned: np.ndarray | None = None
+
+    def draws_next(self) -> bool:
+        """Whether the next `act` starts with a random-walk draw."""
+        return self.step_count % self.draw_every == 0
 
     def act(self, rng: np.random.Generator, rel: np.ndarray, d2: np.ndarray, working: np.ndarray,
             rays: np.ndarray, ray_dirs: np.ndarray) -> np.ndarray:
         """Velocity demands (T, 2) from what the targets sense: `rel` (T, A, 2)
         target-minus-AUV vectors with squared lengths `d2` (T, A), and the
         targets' sonar `rays` (T, R) in metres along `ray_dirs` (R, 2)."""
+        if self.planned is not None:
+            out, self.planned = self.planned, None
+            self.step_count += 1
+            return out
         cfg = self.cfg
         n = cfg.n_targets
-        if self.step_count % self.draw_every == 0:
+        if self.draws_next():
             self.speed = rng.uniform(0, cfg.target_wander_speed, n)
             self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
         self.step_count += 1

@@ -9,6 +9,7 @@ from __future__ import annotations
 import functools
 import math
 
+import numba
 import numpy as np
 import pymunk
 
@@ -158,9 +159,7 @@ class World:
         """Advance one control step; returns the AUVs that began touching an
         obstacle, a broken AUV or a wall during it."""
         self.contacts = set()
-        cmd = np.vstack([auv_cmd, target_cmd])
-        cmd[~self.moving] = 0.0
-        ramp = _ramp(self.thrust, cmd, self.max_dv, self.substeps)  # (S, N, 2)
+        ramp = _ramp(self.thrust, auv_cmd, target_cmd, self.moving, self.max_dv, self.substeps)  # (S, N, 2)
         self.thrust = ramp[-1]
         if self.cfg.current != "none":
             ramp = ramp + current_velocity(self.cfg, self.pos) * self.moving[:, None]
@@ -180,8 +179,7 @@ class World:
         self._split()
         if self.dyn_bodies:
             self._move_dynamic()
-        d = self.auv_pos - start
-        self.path_length += np.sqrt((d * d).sum(axis=1))
+        _add_path(self.path_length, start, self.auv_pos)
         self.time += self.cfg.dt
         return self.contacts
 
@@ -237,11 +235,28 @@ class World:
         return np.concatenate(parts)
 
 
-def _ramp(v0: np.ndarray, target: np.ndarray, dv: np.ndarray, steps: int) -> np.ndarray:
-    """(steps, N, 2) velocities moving from `v0` toward `target` by at most
-    `dv[n]` (norm) per substep, along the straight line between them."""
-    diff = target - v0
-    dist = np.sqrt((diff * diff).sum(axis=1))  # (N,)
-    k = np.arange(1, steps + 1)[:, None] * dv  # (S, N)
-    frac = np.minimum(1.0, k / np.maximum(dist, 1e-12))  # (S, N)
-    return v0 + frac[..., None] * diff
+@numba.njit(cache=True, nogil=True)
+def _ramp(v0: np.ndarray, auv_cmd: np.ndarray, target_cmd: np.ndarray, moving: np.ndarray, dv: np.ndarray,
+          steps: int) -> np.ndarray:
+    """(steps, N, 2) velocities moving each body from `v0` toward its command
+    (`auv_cmd` rows, then `target_cmd` rows; 0 for bodies no longer `moving`)
+    by at most `dv[n]` (norm) per substep, along the straight line between them."""
+    n_auvs = auv_cmd.shape[0]
+    out = np.empty((steps, v0.shape[0], 2))
+    for b in range(v0.shape[0]):
+        cmd = auv_cmd[b] if b < n_auvs else target_cmd[b - n_auvs]
+        tx, ty = (cmd[0], cmd[1]) if moving[b] else (0.0, 0.0)
+        dx, dy = tx - v0[b, 0], ty - v0[b, 1]
+        dist = max(math.sqrt(dx * dx + dy * dy), 1e-12)
+        for k in range(steps):
+            frac = min(1.0, (k + 1) * dv[b] / dist)
+            out[k, b, 0], out[k, b, 1] = v0[b, 0] + frac * dx, v0[b, 1] + frac * dy
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _add_path(path_length: np.ndarray, start: np.ndarray, end: np.ndarray) -> None:
+    """Add each AUV's straight displacement from `start` to `end` (A, 2) to `path_length` (A,)."""
+    for i in range(path_length.shape[0]):
+        dx, dy = end[i, 0] - start[i, 0], end[i, 1] - start[i, 1]
+        path_length[i] += math.sqrt(dx * dx + dy * dy)

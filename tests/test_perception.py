@@ -41,8 +41,8 @@ def test_perception_matches_the_module_apis(scenario, overrides):
         knowledge.update(d2, w.auv_working, w.target_pos, w.target_vel, w.time, groups)
         if capture:
             hold, _ = capture_step(cfg, w.auv_pos, w.auv_working, w.target_pos, w.target_free, hold, d2=d2)
-        np.testing.assert_array_equal(u._rays, sonar.sweep(w.pos, w.obstacle_circles()))
-        np.testing.assert_array_equal(u._d2, d2)
+        np.testing.assert_array_equal(u.perception.rays, sonar.sweep(w.pos, w.obstacle_circles()))
+        np.testing.assert_array_equal(u.perception.d2, d2)
         np.testing.assert_array_equal(u.perception.groups, groups)
         for name in ("found", "known", "pos", "vel", "seen_at"):
             np.testing.assert_array_equal(getattr(u.knowledge, name), getattr(knowledge, name))
