@@ -243,7 +243,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.perception = Perception(cfg, self.sonar, self.explored, self.knowledge, self._layouts["pursuers"],
                                      None if self.targets_learn else self.targets)
         self.hold = self.perception.hold  # (T,) capture hold counts, updated in place
-        self._perceive(capture=False)
+        self._target_rays = self.perception.rays[cfg.n_auvs:]
+        self.perception.run(self.world, capture=False)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
         self._near_target = self._nearest_known_target_distance()
         self._set_agents(self.possible_agents[:])
@@ -261,14 +262,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             self.render()
         return obs, infos
 
-    def _perceive(self, capture: bool = True) -> tuple[int, int, int]:
-        """Sonar, target geometry, communication, knowledge, explored map, capture test and the
-        pursuers' observations in one compiled pass (`Perception.run`); returns the numbers of
-        newly explored cells, newly found and newly caught targets."""
-        counts = self.perception.run(self.world, capture)
-        self._pursuer_obs_all = self.perception.observations  # (A, size), broken AUVs too (for their final step)
-        return counts
-
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
         if self.world is None:
@@ -283,7 +276,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         auv_cmd = (self._commands(actions, self._active_auvs, cfg.n_auvs, cfg.auv_speed) if self.pursuers_learn
                    else self._scripted_pursuers())
         if not self.targets_learn:
-            target_cmd = self.targets.act(self.np_random, p.rel, p.d2, w.auv_working, p.rays[cfg.n_auvs:],
+            target_cmd = self.targets.act(self.np_random, p.rel, p.d2, w.auv_working, self._target_rays,
                                           self._ray_dirs)
         contacts_set = w.step(auv_cmd, target_cmd)
         self.steps += 1
@@ -299,7 +292,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
                 w.break_auv(i)
                 self.events.append((t, "breakdown", i))
                 self.n_breakdowns += 1
-        new_cells, n_found, n_caught = self._perceive()
+        new_cells, n_found, n_caught = p.run(w)  # sonar, sensing, explored map, capture, observations
         if n_found:
             self.events += [(t, "found", int(j)) for j in np.flatnonzero(p.new_found)]
         for j in map(int, np.flatnonzero(p.caught)) if n_caught else ():
@@ -327,7 +320,11 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             terms = (dict.fromkeys(rewards, end_all) if broken_now is None
                      else {name: end_all or broken_now[i] for name, i in active})
             truncs = dict.fromkeys(rewards, timeout)
-            infos = {name: {"reward_terms": {**team, **own[i]}} for name, i in active}
+            if own is self._quiet_terms[0]:  # the same own terms for every AUV: merge them once
+                merged = {**team, **own[0]}
+                infos = {name: {"reward_terms": merged.copy()} for name in rewards}
+            else:
+                infos = {name: {"reward_terms": {**team, **own[i]}} for name, i in active}
             returns = self._returns
             for name, r in rewards.items():
                 returns[name] += r
@@ -416,7 +413,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.pursuer_policy is None:
             return np.zeros((cfg.n_auvs, 2))
         working = [(n, i) for i, n in enumerate(self.auv_names) if self.world.auv_working[i]]
-        acts = self.pursuer_policy.act({n: self._pursuer_obs_all[i] for n, i in working})
+        acts = self.pursuer_policy.act({n: self.perception.observations[i] for n, i in working})
         try:
             acts = self._active_actions(acts, [n for n, _ in working], self.auv_names)
         except ValueError as e:
@@ -434,7 +431,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
     def _observations(self) -> dict[str, np.ndarray]:
         out: dict[str, np.ndarray] = {}
         if self.pursuers_learn:
-            rows = self._pursuer_obs_all
+            rows = self.perception.observations  # (A, size), broken AUVs too (for their final step)
             out.update({n: rows[i] for n, i in self._active_auvs})
         if self.targets_learn:
             rows = self._target_observations()

@@ -28,7 +28,7 @@ from .sensing import (
     comm_groups,
     pair_offsets,
 )
-from .targets import TargetBehaviour, _demands
+from .targets import NO_DRAWS, TargetBehaviour, _demands
 
 __all__ = ["Perception"]
 
@@ -56,7 +56,8 @@ class Perception:
         self.groups, self.previous_groups = np.zeros(n, np.int64), np.zeros(n, np.int64)
         self.hold = np.zeros(t, np.int64)
         self.new_found, self.caught = np.zeros(t, bool), np.zeros(t, bool)
-        self._target_args = (targets.range2, cfg.target_speed) if targets else (0.0, 0.0)
+        self._obs_shape = (n, layout.size)
+        self._target_args = (targets.range2, cfg.target_speed, cfg.target_wander_speed) if targets else (0.0,) * 3
         self._args = (n, self.rays, self.rel, self.d2, self.groups, self.previous_groups, self.hold, self.new_found,
                       self.caught, *sonar.kernel_args, self.comm_range, knowledge.range2, *knowledge.arrays,
                       *explored.grid_args, *explored.team_args, *explored.view_args, cfg.capture_radius ** 2,
@@ -66,26 +67,26 @@ class Perception:
         """Perceive `world` at its current time; returns the numbers of newly
         explored free cells, newly found targets and newly caught targets
         (`capture=False`: no capture test, all hold counts 0)."""
-        cfg, targets = self.cfg, self.targets
-        self.observations = np.empty((cfg.n_auvs, self.layout.size), np.float32)
-        plan = targets is not None and not targets.draws_next()
-        demands = np.empty((cfg.n_targets if plan else 0, 2))
+        targets = self.targets
+        self.observations = obs = np.empty(self._obs_shape, np.float32)
+        if targets is not None and not targets.draws_next():
+            targets.planned = plan = np.empty((self.cfg.n_targets, 2))
+            heading, speed = targets.heading, targets.speed
+        else:
+            plan, heading, speed = _NO_PLAN, NO_DRAWS, NO_DRAWS
         counts = _perceive(world.pos, world.vel, world.moving, world.obstacle_circles(), world.time,
-                           world.time / self.layout.time_limit, capture, self.observations, demands,
-                           *((targets.heading, targets.speed) if plan else (_NONE, _NONE)), *self._target_args,
-                           *self._args)
-        if plan:
-            targets.planned = demands
+                           world.time / self.layout.time_limit, capture, obs, plan, heading, speed,
+                           *self._target_args, *self._args)
         self.explored.n_explored += counts[0]
         return counts
 
 
-_NONE = np.zeros(0)
+_NO_PLAN = np.zeros((0, 2))  # no planned target demands
 
 
 @numba.njit(cache=True, nogil=True)
 def _perceive(pos, vel, moving, circles, time, time_frac, capture, obs,
-              demands, heading, speed, target_range2, flee_speed,  # TargetBehaviour's, when `demands` has rows
+              demands, heading, speed, target_range2, flee_speed, wander_speed,  # TargetBehaviour's (if planned)
               n_auvs, rays, rel, d2, groups, previous, hold, new_found, caught,  # Perception's own arrays
               dirs, max_range, size, edges, normals, offsets, starts, ends, centres, radii,  # Sonar.kernel_args
               comm_range, range2, found, sensed, known, kpos, kvel, seen_at,  # TeamKnowledge.arrays
@@ -120,5 +121,6 @@ def _perceive(pos, vel, moving, circles, time, time_frac, capture, obs,
                    seen, groups, time, time_frac, inv_size, inv_vs, inv_range, inv_tl, o_sonar, o_targets, o_mates,
                    o_explored, o_time, low, high)
     if demands.shape[0]:
-        _demands(heading, speed, rel, d2, working, rays[n_auvs:], dirs, target_range2, flee_speed, demands)
+        _demands(heading, speed, NO_DRAWS, wander_speed, rel, d2, working, rays[n_auvs:], dirs, target_range2,
+                 flee_speed, demands)
     return new_cells, new_found.sum(), n_caught

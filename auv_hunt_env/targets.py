@@ -64,13 +64,12 @@ class TargetBehaviour:
             self.step_count += 1
             return out
         cfg = self.cfg
-        n = cfg.n_targets
-        if self.draws_next():
-            self.speed = rng.uniform(0, cfg.target_wander_speed, n)
-            self.heading = self.heading + np.radians(rng.uniform(-TURN_DEG, TURN_DEG, n))
+        # every WANDER_PERIOD: a new speed in [0, wander speed) and a turn in [-TURN_DEG, TURN_DEG) per target
+        draws = rng.random(2 * cfg.n_targets) if self.draws_next() else NO_DRAWS
         self.step_count += 1
-        out = np.empty((n, 2))
-        _demands(self.heading, self.speed, rel, d2, working, rays, ray_dirs, self.range2, cfg.target_speed, out)
+        out = np.empty((cfg.n_targets, 2))
+        _demands(self.heading, self.speed, draws, cfg.target_wander_speed, rel, d2, working, rays, ray_dirs,
+                 self.range2, cfg.target_speed, out)
         return out
 
 
@@ -80,19 +79,28 @@ def _unit2(x: float, y: float) -> tuple[float, float]:
     return (x / n, y / n) if n > 1e-12 else (0.0, 0.0)
 
 
+NO_DRAWS = np.zeros(0)
+
+
 @numba.njit(cache=True, nogil=True)
-def _demands(heading, speed, rel, d2, working, rays, dirs, range2, flee_speed, out):
+def _demands(heading, speed, draws, wander_speed, rel, d2, working, rays, dirs, range2, flee_speed, out):
     """Fill `out` (T, 2) with each target's velocity demand; a wandering target
-    that is repelled turns its `heading` (updated in place) away.
+    that is repelled turns its `heading` (updated in place) away. With `draws`
+    (2T uniform [0, 1) numbers), each target first takes a new wander `speed`
+    and turns its `heading` by up to TURN_DEG (both updated in place).
 
     Flee: along the inverse-square-weighted sum of the target-minus-AUV vectors
     of the AUVs it senses, averaged with the bisector of the widest gap between
     them when it senses two or more. Sonar repulsion: each ray shorter than
     REPULSION_RANGE pushes back by (1/d - 1/REPULSION_RANGE).
     """
-    n_auvs, n_rays = d2.shape[1], dirs.shape[0]
+    n_targets, n_auvs, n_rays = d2.shape[0], d2.shape[1], dirs.shape[0]
+    if draws.shape[0]:
+        for j in range(n_targets):  # as rng.uniform(0, wander_speed) and np.radians(rng.uniform(-TURN, TURN))
+            speed[j] = wander_speed * draws[j]
+            heading[j] += (-TURN_DEG + 2 * TURN_DEG * draws[n_targets + j]) * (math.pi / 180.0)
     gain = REPULSION_GAIN * 4.0 / n_rays
-    for j in range(d2.shape[0]):
+    for j in range(n_targets):
         rx = ry = 0.0
         repelled = False
         for r in range(n_rays):
