@@ -251,9 +251,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._returns = dict.fromkeys(self.agents, 0.0)
         if self.pursuer_policy is not None and not self.pursuers_learn:
             self.pursuer_policy.reset(seed=int(rng.integers(2**31)))
-        self._trail = np.empty((min(cfg.max_cycles, 1023) + 1, *self.world.pos.shape))  # grows by doubling
-        self._trail[0] = self.world.pos
-        self._trail_len = 1
+        self._trail = [self.world.pos]  # (A + T, 2) per step; the world replaces its `pos` array every step
         if self._renderer is not None:
             self._renderer.reset()
         obs = self._observations()
@@ -299,10 +297,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             w.stop_target(j)
             self.caught_at[j] = t
             self.events.append((t, "caught", j))
-        if self._trail_len == len(self._trail):
-            self._trail = np.concatenate([self._trail, np.empty_like(self._trail)])
-        self._trail[self._trail_len] = w.pos
-        self._trail_len += 1
+        self._trail.append(w.pos)
 
         success = w.n_free_targets == 0
         failed = (cfg.collision == "fail" and bool(contacts_set)) or w.n_working == 0
@@ -429,10 +424,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self._active_targets = [(a, self._index[a]) for a in agents if a[0] == "t"]
 
     def _observations(self) -> dict[str, np.ndarray]:
-        out: dict[str, np.ndarray] = {}
-        if self.pursuers_learn:
-            rows = self.perception.observations  # (A, size), broken AUVs too (for their final step)
-            out.update({n: rows[i] for n, i in self._active_auvs})
+        rows = self.perception.observations  # (A, size), broken AUVs too (for their final step)
+        out = {n: rows[i] for n, i in self._active_auvs}  # empty unless the pursuers learn
         if self.targets_learn:
             rows = self._target_observations()
             out.update({n: rows[j] for n, j in self._active_targets})
@@ -539,7 +532,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             "target_found": self.knowledge.found.copy(),
             "target_caught": ~w.target_free,
             "explored": self.explored.explored & self.explored.free,
-            "trails": self._trail[: self._trail_len].copy(),  # (steps + 1, A + T, 2)
+            "trails": np.array(self._trail),  # (steps + 1, A + T, 2)
             "time": w.time,
         }
 

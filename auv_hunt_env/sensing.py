@@ -77,7 +77,9 @@ class ExploredMap:
         self.free = ((dist > 0) & inside).reshape(self.n, self.n)
         self.n_free = max(int(self.free.sum()), 1)
         self.range2 = cfg.sensing_range ** 2
-        k = math.ceil(cfg.sensing_range / self.cell) + 1  # search window half-width in cells
+        # search window half-width in cells: a position lies within half a cell of its cell's centre,
+        # so the cells in range are at most range / cell + 1/2 cells away
+        k = math.ceil(cfg.sensing_range / self.cell + 0.5)
         self._pad, self._stride = k, self.n + 2 * k
         # grids padded by k never-free cells on every side, so window indices need no bounds checks
         padded = np.zeros((self._stride, self._stride), bool)
