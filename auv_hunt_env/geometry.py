@@ -14,7 +14,7 @@ from dataclasses import dataclass
 import numba
 import numpy as np
 
-__all__ = ["PolygonSet", "Sonar", "nearest_surface", "near_circles"]
+__all__ = ["PolygonSet", "Sonar", "covered", "nearest_surface", "near_circles"]
 
 
 @dataclass(frozen=True)
@@ -48,6 +48,11 @@ class PolygonSet:
 
     def __len__(self) -> int:
         return len(self.starts)
+
+    @property
+    def ends(self) -> np.ndarray:
+        """(P,) one past the last edge index of each polygon."""
+        return np.append(self.starts[1:], len(self.edges)).astype(np.intp)
 
     def near(self, points: np.ndarray, reach: float) -> PolygonSet:
         """The polygons whose bounding circle comes within `reach` of any point."""
@@ -88,10 +93,9 @@ class Sonar:
         self.max_range = float(max_range)
         self.size = float(size)
         self.polygons = polygons
-        ends = np.append(polygons.starts[1:], len(polygons.edges)).astype(np.intp)
         p = polygons
         # `_sweep`'s arguments after origins and circles (also passed by `perception.Perception`)
-        self.kernel_args = (self.dirs, self.max_range, self.size, p.edges, p.normals, p.offsets, p.starts, ends,
+        self.kernel_args = (self.dirs, self.max_range, self.size, p.edges, p.normals, p.offsets, p.starts, p.ends,
                             p.centres, p.radii)
 
     def sweep(self, origins: np.ndarray, circles: np.ndarray) -> np.ndarray:
@@ -168,6 +172,48 @@ def _sweep(origins, circles, dirs, max_range, size, edges, normals, offsets, sta
                         out[p, r] = t
         if inside:
             out[p, :] = 0.0
+
+
+def covered(points: np.ndarray, circles: np.ndarray, polygons: PolygonSet) -> np.ndarray:
+    """(P,) True where a point lies inside or on a circle (C, 3) or one of the
+    convex `polygons`: where `nearest_surface` (without walls) is not positive."""
+    out = np.empty(len(points), bool)
+    p = polygons
+    _covered(np.ascontiguousarray(points, float).reshape(-1, 2), np.ascontiguousarray(circles, float).reshape(-1, 3),
+             p.edges, p.normals, p.offsets, p.starts, p.ends, out)
+    return out
+
+
+@numba.njit(cache=True, nogil=True)
+def _covered(points, circles, edges, normals, offsets, starts, ends, out):
+    """`covered` into `out`. Inside a polygon: on the inner side of all its
+    edges; a point less than 1e-9 outside is tested for lying on an edge
+    exactly as `_polygon_distance` measures it (the distance is at least the
+    largest outer side)."""
+    for p in range(points.shape[0]):
+        x, y = points[p, 0], points[p, 1]
+        hit = False
+        for c in range(circles.shape[0]):
+            dx, dy = x - circles[c, 0], y - circles[c, 1]
+            hit = hit or math.sqrt(dx * dx + dy * dy) - circles[c, 2] <= 0.0
+        for k in range(starts.shape[0]):
+            side = -np.inf
+            for e in range(starts[k], ends[k]):
+                side = max(side, x * normals[e, 0] + y * normals[e, 1] - offsets[e])
+            hit = hit or side <= 0.0 or (side < 1e-9 and _on_edges(x, y, edges[starts[k]:ends[k]]))
+        out[p] = hit
+
+
+@numba.njit(cache=True, nogil=True)
+def _on_edges(x, y, edges):
+    """Whether (x, y) is at distance 0 from one of the segments `edges` (E, 4)."""
+    for e in range(edges.shape[0]):
+        ax, ay, abx, aby = edges[e, 0], edges[e, 1], edges[e, 2] - edges[e, 0], edges[e, 3] - edges[e, 1]
+        s = min(max(((x - ax) * abx + (y - ay) * aby) / max(abx * abx + aby * aby, 1e-12), 0.0), 1.0)
+        dx, dy = x - (ax + s * abx), y - (ay + s * aby)
+        if math.sqrt(dx * dx + dy * dy) == 0.0:
+            return True
+    return False
 
 
 def nearest_surface(

@@ -8,7 +8,7 @@ import numba
 import numpy as np
 
 from .config import HuntConfig
-from .geometry import PolygonSet, nearest_surface
+from .geometry import PolygonSet, covered
 
 __all__ = ["ray_directions", "pair_offsets", "ExploredMap", "TeamKnowledge"]
 
@@ -71,10 +71,8 @@ class ExploredMap:
         centres_1d = (np.arange(self.n) + 0.5) * self.cell
         xx, yy = np.meshgrid(centres_1d, centres_1d)  # [iy, ix]
         pts = np.stack([xx.ravel(), yy.ravel()], axis=1)
-        dist = np.concatenate([nearest_surface(chunk, circles, polys, None, reach=0.0)[0]  # bounded memory
-                               for chunk in np.array_split(pts, max(1, len(pts) // 4096))])
         inside = (pts < cfg.area_size).all(axis=1)  # the last row/column may overhang the area
-        self.free = ((dist > 0) & inside).reshape(self.n, self.n)
+        self.free = (~covered(pts, circles, polys) & inside).reshape(self.n, self.n)
         self.n_free = max(int(self.free.sum()), 1)
         self.range2 = cfg.sensing_range ** 2
         # search window half-width in cells: a position lies within half a cell of its cell's centre,

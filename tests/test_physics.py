@@ -8,7 +8,7 @@ import pytest
 
 import auv_hunt_env
 from auv_hunt_env import HuntConfig, Polygon
-from auv_hunt_env.geometry import nearest_surface
+from auv_hunt_env.geometry import covered, nearest_surface
 from auv_hunt_env.world import World, current_velocity
 
 CASES = [
@@ -205,3 +205,20 @@ def test_bench_env_floor_replays_the_envs_own_world_commands():
     np.testing.assert_array_equal(world.pos, env.world.pos)
     env_rate, floor_rate = bench.paired_rates("comparison", 120, seed=0, block=50)
     assert env_rate > 0 and floor_rate > 0
+
+
+@pytest.mark.parametrize("scenario", ["comparison", "pso_comparison", "dynamic_obstacle"])
+def test_covered_is_where_the_nearest_surface_distance_is_not_positive(scenario):
+    """The explored map's free-cell test agrees with the signed distance on points in, on and around obstacles."""
+    env = auv_hunt_env.parallel_env(scenario)
+    env.reset(seed=11)
+    lay, rng = env.unwrapped.layout, np.random.default_rng(0)
+    verts = np.concatenate([np.asarray(v, float) for v in lay.polygons] or [np.zeros((0, 2))])
+    rim = lay.circles[:, :2] + lay.circles[:, 2:] * np.array([[1.0, 0.0]])  # on each circle
+    edges = env.unwrapped.polys.edges
+    pts = np.concatenate([rng.uniform(0, env.config.area_size, (4000, 2)), verts, (edges[:, :2] + edges[:, 2:]) / 2,
+                          rim, verts + rng.normal(0, 0.3, verts.shape), lay.circles[:, :2]])
+    d, _ = nearest_surface(pts, lay.circles, env.unwrapped.polys, None)
+    inside = covered(pts, lay.circles, env.unwrapped.polys)
+    np.testing.assert_array_equal(inside, d <= 0)
+    assert inside.any() and not inside.all()
