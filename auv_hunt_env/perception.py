@@ -32,6 +32,8 @@ from .targets import NO_DRAWS, TargetBehaviour, _demands
 
 __all__ = ["Perception"]
 
+_NO_PLAN = np.zeros((0, 2))  # no planned target demands
+
 
 class Perception:
     """Binds one episode's sonar, explored map, team knowledge and observation
@@ -79,9 +81,6 @@ class Perception:
                            *self._target_args, *self._args)
         self.explored.n_explored += counts[0]
         return counts
-
-
-_NO_PLAN = np.zeros((0, 2))  # no planned target demands
 
 
 @numba.njit(cache=True, nogil=True)

@@ -68,8 +68,7 @@ class World:
     Commands are desired water-relative velocities (m/s); each body's velocity
     moves toward its command under the acceleration limit, and the current is
     added on top. Broken AUVs and caught targets become static bodies.
-    Each step replaces `pos` (and `vel`) with new arrays: a `pos` already read
-    never changes.
+    Each step replaces `pos` with a new array: a `pos` already read never changes.
     """
 
     def __init__(self, cfg: HuntConfig, layout: Layout):
