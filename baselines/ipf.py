@@ -41,7 +41,7 @@ from . import fields as F
 from . import kernels as K
 from .assignment import TaskAssigner
 from .pf import FieldParams, ScriptedTeam
-from .protocol import TeamView, validate_ranges
+from .protocol import TeamView
 
 __all__ = ["IPF", "IPFParams", "RingMixin"]
 
@@ -62,7 +62,7 @@ class RingParams:
     pin_ring: float = 8.0  # only once the ring is this tight (also the surface search radius)
     flank_radius: float = 2.0  # flankers' distance from a pinned target
 
-    _RING = {"ring_radius": (0.5, 50.0), "final_radius": (0.5, 50.0), "wait_margin": (-20.0, 50.0),
+    _RANGES = {"ring_radius": (0.5, 50.0), "final_radius": (0.5, 50.0), "wait_margin": (-20.0, 50.0),
              "shrink_speed": (0.001, 5.0), "slot_tolerance": (0.1, 50.0), "shrink_patience": (0.0, 6000.0),
              "wall_margin": (0.0, 20.0), "feed_forward": (0.0, 2.0), "align_distance": (0.0, 50.0),
              "pin_enter": (0.0, 20.0), "pin_exit": (0.0, 30.0), "pin_ring": (1.0, 50.0),
@@ -81,13 +81,13 @@ class IPFParams(FieldParams, RingParams):
     n_districts: int = 4
     homodromous_radius: float = 30.0
 
+    _RANGES = {"w_dispersion": (0.0, 2.0), "w_homodromous": (0.0, 2.0), "w_district": (0.0, 2.0),
+               "dispersion_window": (1, 100000), "sigma_floor": (1e-6, 1.0), "n_districts": (1, 64),
+               "homodromous_radius": (0.0, 1e4)}
+    _INTS = ("dispersion_window", "n_districts")
+
     def __post_init__(self) -> None:
-        validate_ranges(self, self._RANGES)
-        validate_ranges(self, self._RING)
-        validate_ranges(self, {"w_dispersion": (0.0, 2.0), "w_homodromous": (0.0, 2.0), "w_district": (0.0, 2.0),
-                               "dispersion_window": (1, 100000), "sigma_floor": (1e-6, 1.0),
-                               "n_districts": (1, 64), "homodromous_radius": (0.0, 1e4)},
-                        ints=("dispersion_window", "n_districts"))
+        super().__post_init__()
         if math.isqrt(self.n_districts) ** 2 != self.n_districts:
             raise ValueError(f"n_districts must be a square number in [1, 64], got {self.n_districts}")
 

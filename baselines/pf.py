@@ -55,7 +55,10 @@ class FieldParams:
     }
 
     def __post_init__(self) -> None:
-        validate_ranges(self, self._RANGES)
+        """Every params class in the hierarchy validates the fields it declares (`_RANGES`, integers `_INTS`)."""
+        for cls in reversed(type(self).__mro__):  # bases first
+            if "_RANGES" in vars(cls):
+                validate_ranges(self, cls._RANGES, vars(cls).get("_INTS", ()))
 
 
 @dataclass(frozen=True)

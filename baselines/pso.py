@@ -23,7 +23,7 @@ from auv_hunt_env import HuntConfig
 from . import kernels as K
 from .ipf import RingMixin, RingParams
 from .pf import FieldParams, ScriptedTeam
-from .protocol import TeamView, validate_ranges
+from .protocol import TeamView
 
 __all__ = ["PSO", "PSOParams", "pso_waypoints"]
 
@@ -45,14 +45,12 @@ class PSOParams(FieldParams, RingParams):
     near_margin: float = 0.5  # m of clearance beyond the body (IPF keeps 0.4)
     k_waypoint: float = 1.0  # 1/s: velocity demand k (w - p)
 
-    def __post_init__(self) -> None:
-        validate_ranges(self, self._RANGES)
-        validate_ranges(self, self._RING)
-        validate_ranges(self, {
-            "particles": (1, 10000), "iterations": (1, 10000), "inertia_start": (0.0, 2.0),
-            "inertia_end": (0.0, 2.0), "c1": (0.0, 10.0), "c2": (0.0, 10.0), "horizon": (0.1, 600.0),
-            "replan_period": (0.01, 600.0), "inside_penalty": (0.0, 1e9), "near_penalty": (0.0, 1e9),
-            "near_margin": (0.0, 20.0), "k_waypoint": (0.01, 100.0)}, ints=("particles", "iterations"))
+    _RANGES = {
+        "particles": (1, 10000), "iterations": (1, 10000), "inertia_start": (0.0, 2.0),
+        "inertia_end": (0.0, 2.0), "c1": (0.0, 10.0), "c2": (0.0, 10.0), "horizon": (0.1, 600.0),
+        "replan_period": (0.01, 600.0), "inside_penalty": (0.0, 1e9), "near_penalty": (0.0, 1e9),
+        "near_margin": (0.0, 20.0), "k_waypoint": (0.01, 100.0)}
+    _INTS = ("particles", "iterations")
 
 
 def pso_waypoints(rng: np.random.Generator, pos: np.ndarray, goal: np.ndarray, points: np.ndarray,
