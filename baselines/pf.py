@@ -19,6 +19,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
+from auv_hunt_env.sensing import ray_directions
 
 from . import fields as F
 from . import kernels as K
@@ -101,11 +102,6 @@ class ObstacleMemory:
         as points (P, Q, 2), valid (P, Q) and body distances (P, Q) (`radius`; 2 `radius` for AUVs)."""
         return K.obstacle_points(self.seen, self.point, self.cell, self.n, self.ttl, pos, self._cells(reach),
                                  time, area, broken, radius)
-
-
-def ray_directions(n_rays: int) -> np.ndarray:
-    a = np.arange(n_rays) * (2 * math.pi / n_rays)
-    return np.stack([np.cos(a), np.sin(a)], axis=1)
 
 
 class ScriptedTeam:

@@ -9,6 +9,7 @@ from typing import Any
 import numpy as np
 
 import auv_hunt_env
+from auv_hunt_env.sensing import ray_directions
 
 __all__ = ["LearnedPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
 
@@ -84,8 +85,7 @@ class ChasePolicy:
         self.lay = auv_hunt_env.ObservationLayout("pursuers", self.cfg)
         self.rng = np.random.default_rng()
         self.way: dict[str, np.ndarray] = {}
-        rays = 2 * np.pi * np.arange(self.cfg.n_rays) / self.cfg.n_rays
-        self.dirs = np.stack([np.cos(rays), np.sin(rays)], 1)
+        self.dirs = ray_directions(self.cfg.n_rays)
 
     def reset(self, seed: int | None = None) -> None:
         self.rng = np.random.default_rng(seed)
