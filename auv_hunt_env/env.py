@@ -242,7 +242,6 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         self.events: list[tuple[float, str, int]] = []  # (time, "found"/"caught"/"breakdown", index)
         self.perception = Perception(cfg, self.sonar, self.explored, self.knowledge, self._layouts["pursuers"],
                                      None if self.targets_learn else self.targets)
-        self.hold = self.perception.hold  # (T,) capture hold counts, updated in place
         self._target_rays = self.perception.rays[cfg.n_auvs:]
         self.perception.run(self.world, capture=False)
         self.events += [(0.0, "found", int(j)) for j in np.flatnonzero(self.knowledge.found)]
@@ -259,6 +258,11 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
         if self.render_mode == "human":
             self.render()
         return obs, infos
+
+    @property
+    def hold(self) -> np.ndarray:
+        """(T,) consecutive steps each target has been surrounded (the capture rule's count)."""
+        return self.perception.hold
 
     # step -----------------------------------------------------------------
     def step(self, actions: dict):
