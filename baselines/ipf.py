@@ -35,8 +35,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_hunt_env import HuntConfig
-
 from . import fields as F
 from . import kernels as K
 from .assignment import TaskAssigner
@@ -251,6 +249,3 @@ class IPF(RingMixin, ScriptedTeam):
         escaping = self.update_escape(view, goal)
         return self.field_velocity(view, attract[view.present], goal, escaping)
 
-
-def make_ipf(config: HuntConfig | None = None, **params) -> IPF:
-    return IPF(config, **params)

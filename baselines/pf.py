@@ -286,6 +286,3 @@ class PF(ScriptedTeam):
         escaping = self.update_escape(view, goal)
         return self.field_velocity(view, attract[view.present], goal, escaping)
 
-
-def make_pf(config: HuntConfig | None = None, **params) -> PF:
-    return PF(config, **params)

@@ -18,8 +18,6 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from auv_hunt_env import HuntConfig
-
 from . import kernels as K
 from .ipf import RingMixin, RingParams
 from .pf import FieldParams, ScriptedTeam
@@ -105,6 +103,3 @@ class PSO(RingMixin, ScriptedTeam):
         return v * np.minimum(1.0, mag / np.maximum(
             np.sqrt((v * v).sum(axis=1)), 1e-12))[:, None]
 
-
-def make_pso(config: HuntConfig | None = None, **params) -> PSO:
-    return PSO(config, **params)
