@@ -248,4 +248,3 @@ class IPF(RingMixin, ScriptedTeam):
         goal = np.where(explorer[:, None], egoal, slots)
         escaping = self.update_escape(view, goal)
         return self.field_velocity(view, attract[view.present], goal, escaping)
-

@@ -285,4 +285,3 @@ class PF(ScriptedTeam):
             attract = self.explore_attraction(view, goal)
         escaping = self.update_escape(view, goal)
         return self.field_velocity(view, attract[view.present], goal, escaping)
-

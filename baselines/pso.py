@@ -102,4 +102,3 @@ class PSO(RingMixin, ScriptedTeam):
         mag = np.where(explorer[pres] & ~escaping[pres], self.explore_pull(view), 1.0) * c.auv_speed
         return v * np.minimum(1.0, mag / np.maximum(
             np.sqrt((v * v).sum(axis=1)), 1e-12))[:, None]
-
