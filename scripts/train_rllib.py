@@ -18,8 +18,6 @@ then writes, atomically:
 from __future__ import annotations
 
 import argparse
-import ast
-import dataclasses
 import json
 import os
 import shutil
@@ -29,52 +27,18 @@ import time
 from pathlib import Path
 from typing import Any
 
+from baselines.bench.atomic import current_umask, fsync_dir, save_figure, write_json
+from baselines.bench.spec import parse_overrides
+
 RUN_KEYS = ("scenario", "overrides", "seed", "batch_size", "minibatch_size", "epochs", "lr", "hiddens")
-
-
-def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
-    """`["key=value", ...]` -> {key: value} (Python literals, else strings); unknown HuntConfig fields raise."""
-    import auv_hunt_env
-
-    fields = {f.name for f in dataclasses.fields(auv_hunt_env.HuntConfig)}
-    out: dict[str, Any] = {}
-    for p in pairs or []:
-        key, sep, raw = p.partition("=")
-        key = key.strip()
-        if not sep or not key:
-            raise ValueError(f"--set: expected key=value, got {p!r}")
-        if key not in fields:
-            raise ValueError(f"--set: unknown HuntConfig field {key!r}; allowed: {', '.join(sorted(fields))}")
-        try:
-            out[key] = ast.literal_eval(raw.strip())
-        except (ValueError, SyntaxError):
-            out[key] = raw.strip()
-    return out
-
-
-def _fsync_dir(d: Path) -> None:
-    try:
-        fd = os.open(d, os.O_RDONLY)
-    except OSError:
-        return
-    try:
-        os.fsync(fd)
-    except OSError:
-        pass
-    finally:
-        os.close(fd)
 
 
 def save_checkpoint(algo, out: Path, history: list[dict]) -> Path:
     """`algo.save_to_path` into a temp dir beside OUT/checkpoint, then swap it in by renames: a kill at any
     point leaves either the previous or the new checkpoint whole (`recover_checkpoint` picks it up)."""
-    from baselines.bench.atomic import write_json
-
     tmp = Path(tempfile.mkdtemp(prefix=".checkpoint.tmp.", dir=out))
     try:
-        mask = os.umask(0)
-        os.umask(mask)
-        os.chmod(tmp, 0o777 & ~mask)  # mkdtemp makes it 0700
+        os.chmod(tmp, 0o777 & ~current_umask())  # mkdtemp makes it 0700
         algo.save_to_path(str(tmp))
         write_json(tmp / "history.json", history)
         final, old = out / "checkpoint", out / ".checkpoint.old"
@@ -83,7 +47,7 @@ def save_checkpoint(algo, out: Path, history: list[dict]) -> Path:
         if final.exists():
             os.rename(final, old)
         os.rename(tmp, final)
-        _fsync_dir(out)
+        fsync_dir(out)
     except BaseException:
         shutil.rmtree(tmp, ignore_errors=True)
         raise
@@ -134,8 +98,6 @@ def plot_curve(history: list[dict], path: Path, title: str) -> None:
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from baselines.bench.atomic import save_figure
 
     fig, ax = plt.subplots(figsize=(6, 3.5))
     pts = [(h["iteration"], h["success_rate"]) for h in history if h["success_rate"] is not None]
@@ -199,8 +161,9 @@ def main(argv: list[str] | None = None) -> int:
         out = Path(a.out or f"runs/rllib_{a.scenario}")
         if a.resume and (out / "run.json").exists():
             saved = json.loads((out / "run.json").read_text())
+            as_saved = json.loads(json.dumps(run, default=str))  # tuples as the lists run.json holds
             for key in RUN_KEYS:  # an explicit flag that differs from the run being resumed is an error
-                if saved.get(key) != run[key] and _given(argv, key):
+                if saved.get(key) != as_saved[key] and _given(argv, key):
                     raise ValueError(f"--resume: {out} was trained with {key}={saved.get(key)!r}, got {run[key]!r}")
             run = {k: saved.get(k, run[k]) for k in RUN_KEYS}
         from baselines import rllib
@@ -215,8 +178,6 @@ def main(argv: list[str] | None = None) -> int:
     import ray
     import torch
     from tqdm import tqdm
-
-    from baselines.bench.atomic import write_json
 
     torch.set_num_threads(1)
     out.mkdir(parents=True, exist_ok=True)

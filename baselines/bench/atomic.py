@@ -8,7 +8,8 @@ import tempfile
 from pathlib import Path
 from typing import Any
 
-__all__ = ["write_bytes", "write_text", "write_json", "save_figure", "append_jsonl", "append_line", "read_jsonl"]
+__all__ = ["write_bytes", "write_text", "write_json", "save_figure", "append_jsonl", "append_line", "read_jsonl",
+           "current_umask", "fsync_dir"]
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
@@ -17,7 +18,7 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
     path.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     try:
-        os.chmod(tmp, 0o666 & ~_umask())
+        os.chmod(tmp, 0o666 & ~current_umask())
         with os.fdopen(fd, "wb") as f:
             f.write(data)
             f.flush()
@@ -27,7 +28,7 @@ def write_bytes(path: str | os.PathLike, data: bytes) -> Path:
         if os.path.exists(tmp):
             os.unlink(tmp)
         raise
-    _fsync_dir(path.parent)
+    fsync_dir(path.parent)
     return path
 
 
@@ -78,13 +79,15 @@ def read_jsonl(path: str | os.PathLike) -> list[dict]:
     return out
 
 
-def _umask() -> int:
+def current_umask() -> int:
+    """The process's umask (os.umask has no read-only form: set to 0 and restored at once)."""
     mask = os.umask(0)
     os.umask(mask)
     return mask
 
 
-def _fsync_dir(directory: Path) -> None:
+def fsync_dir(directory: str | os.PathLike) -> None:
+    """fsync `directory` so a rename inside it is durable (best effort: skipped where the OS refuses)."""
     try:
         fd = os.open(directory, os.O_RDONLY)
     except OSError:

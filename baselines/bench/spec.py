@@ -1,7 +1,7 @@
 """What to run: `PolicySpec`, `BenchmarkSpec`, the command line of scripts/benchmark.py, `--set` parsing.
 
-`parse_overrides` is the one `--set FIELD=VALUE` parser (the benchmark, scripts/render_episode.py and
-scripts/train.py use it); `make_policy` builds a `PolicySpec` with `baselines.make`.
+`parse_overrides` is the one `--set FIELD=VALUE` parser (the benchmark, scripts/render_episode.py,
+scripts/train.py and scripts/train_rllib.py use it); `make_policy` builds a `PolicySpec` with `baselines.make`.
 """
 
 from __future__ import annotations
