@@ -27,7 +27,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from baselines.bench.atomic import current_umask, fsync_dir, save_figure, write_json
+from baselines.bench.atomic import current_umask, fsync_dir, write_json
 from baselines.bench.spec import parse_overrides
 
 RUN_KEYS = ("scenario", "overrides", "seed", "batch_size", "minibatch_size", "epochs", "lr", "hiddens")
@@ -94,15 +94,12 @@ def summarize(result: dict, iteration: int, agents: int) -> dict[str, Any]:
 
 
 def plot_curve(history: list[dict], path: Path, title: str) -> None:
-    import matplotlib
+    from baselines.bench.figures import success_curve_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
+    lines = []
     pts = [(h["iteration"], h["success_rate"]) for h in history if h["success_rate"] is not None]
     if pts:
-        ax.plot(*zip(*pts), "o-", ms=3, alpha=0.6, label="the iteration's episodes")
+        lines.append((*zip(*pts), "o-", {"ms": 3, "alpha": 0.6, "label": "the iteration's episodes"}))
     if len(history) >= 5:  # pooled over a sliding window of 5 iterations
         xs, ys = [], []
         for i in range(4, len(history)):
@@ -111,16 +108,8 @@ def plot_curve(history: list[dict], path: Path, title: str) -> None:
             if n:
                 xs.append(history[i]["iteration"])
                 ys.append(sum(h["successes"] for h in win) / n)
-        ax.plot(xs, ys, "-", lw=2, label="pooled over 5 iterations")
-    ax.set_xlabel("iteration")
-    ax.set_ylabel("success rate (training episodes)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=8)
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
+        lines.append((xs, ys, "-", {"lw": 2, "label": "pooled over 5 iterations"}))
+    success_curve_figure(lines, path, title, "iteration", "success rate (training episodes)", legend_fontsize=8)
 
 
 def main(argv: list[str] | None = None) -> int:

@@ -1,4 +1,4 @@
-"""Shared test helpers: headless SDL, a deterministic pursuer policy, seeded rollouts."""
+"""Shared test helpers: headless SDL, a deterministic pursuer policy, seeded rollouts, benchmark job counting."""
 
 from __future__ import annotations
 
@@ -110,3 +110,19 @@ def same(a: Any, b: Any) -> bool:
 @pytest.fixture
 def policy_cls():
     return SeededPursuers
+
+
+@pytest.fixture
+def counting(monkeypatch):
+    """The (policy label, seed) of every benchmark episode job run in this process (`runner.run_job`)."""
+    from baselines.bench import runner
+
+    calls = []
+    real = runner.run_job
+
+    def run(job):
+        calls.append((job[0].label, job[1]))
+        return real(job)
+
+    monkeypatch.setattr(runner, "run_job", run)
+    return calls

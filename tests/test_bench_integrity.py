@@ -25,19 +25,6 @@ def _run(out: Path, *extra: str) -> dict:
     return json.loads((out / "results.json").read_text())
 
 
-@pytest.fixture
-def counting(monkeypatch):
-    calls = []
-    real = runner.run_job
-
-    def run(job):
-        calls.append((job[0].label, job[1]))
-        return real(job)
-
-    monkeypatch.setattr(runner, "run_job", run)
-    return calls
-
-
 def _lines(out: Path) -> list[str]:
     return (out / "partial.jsonl").read_text().splitlines(keepends=True)
 

@@ -78,20 +78,13 @@ def test_batches_split_seeds(tmp_path):
     assert res["batches"]["success_rate"]["zero"] == [0.0, 0.0]
 
 
-def test_resume_skips_finished_episodes(tmp_path, monkeypatch):
+def test_resume_skips_finished_episodes(tmp_path, counting):
     _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures")
-    calls = []
-    real = runner.run_job
-
-    def counting(job):
-        calls.append((job[0].label, job[1]))
-        return real(job)
-
-    monkeypatch.setattr(runner, "run_job", counting)
+    counting.clear()
     again = _run(tmp_path, "--episodes", "2", "--workers", "1", "--no-figures", "--resume")
-    assert calls == []
+    assert counting == []
     more = _run(tmp_path, "--episodes", "3", "--workers", "1", "--no-figures", "--resume")
-    assert sorted(calls) == [("random", 2), ("zero", 2)]
+    assert sorted(counting) == [("random", 2), ("zero", 2)]
     assert more["policies"]["zero"]["episodes"][:2] == again["policies"]["zero"]["episodes"]
     assert more["timing"]["episodes_resumed"] == 4 and more["timing"]["episodes_run"] == 2
 

@@ -4,7 +4,8 @@
 filled grey (moving ones hatched), AUV trails R1..Rn in distinct colours with
 start squares, target trails T1.. dashed with start triangles, diamonds where a
 target was first found, stars and the capture circle where it was caught, and
-crosses where an AUV broke down. Every file is written atomically.
+crosses where an AUV broke down. `success_curve_figure` draws the training scripts' success
+curves. Every file is written atomically.
 """
 
 from __future__ import annotations
@@ -26,7 +27,7 @@ from matplotlib.patches import Polygon as PolygonPatch  # noqa: E402
 from matplotlib.patches import Rectangle  # noqa: E402
 
 __all__ = ["draw_world", "trajectories_figure", "metrics_figure", "success_batch_figure", "benchmark_figures",
-           "stages_figure", "frame_image"]
+           "stages_figure", "frame_image", "success_curve_figure"]
 
 AUV_COLOURS = tuple(c for k, c in enumerate(plt.get_cmap("tab10").colors) if k != 3)  # red is for targets
 TARGET_COLOURS = ("#d62728", "#000000", "#bcbd22", "#8c1a11")
@@ -91,6 +92,32 @@ def draw_world(ax, snap: dict, events: list | tuple = (), dt: float | None = Non
         ax.legend(loc="upper left", fontsize=7, ncol=2, framealpha=0.8)
 
 
+def _save(fig, path: str | Path, dpi: int = 110, **layout: Any) -> Path:
+    """`fig.tight_layout(**layout)`, write it to `path` atomically, close it; returns the path."""
+    fig.tight_layout(**layout)
+    out = atomic.save_figure(fig, path, dpi=dpi)
+    plt.close(fig)
+    return out
+
+
+def success_curve_figure(lines: list[tuple[Any, Any, str, dict]], path: str | Path, title: str, xlabel: str,
+                         ylabel: str, figsize: tuple[float, float] = (6, 3.5),
+                         legend_fontsize: float | None = None) -> Path:
+    """A training curve: success rates in [0, 1] against `xlabel`, one `ax.plot(xs, ys, fmt, **kwargs)` per
+    entry of `lines`; a legend when `legend_fontsize` is given."""
+    fig, ax = plt.subplots(figsize=figsize)
+    for xs, ys, fmt, kwargs in lines:
+        ax.plot(xs, ys, fmt, **kwargs)
+    ax.set_xlabel(xlabel)
+    ax.set_ylabel(ylabel)
+    ax.set_ylim(-0.03, 1.03)
+    ax.grid(alpha=0.3)
+    if legend_fontsize is not None:
+        ax.legend(fontsize=legend_fontsize)
+    ax.set_title(title, fontsize=9)
+    return _save(fig, path)
+
+
 def _figure_legend(fig, ax) -> None:
     """One legend for all panels, below them (keeps the trails visible)."""
     handles, labels = ax.get_legend_handles_labels()
@@ -117,10 +144,7 @@ def trajectories_figure(traces: dict[str, dict], path: str | Path, seed: int | N
     if seed is not None:
         fig.suptitle(f"Trajectories, seed {seed} (squares/triangles: starts; diamonds: target found; "
                      "stars: caught; x: breakdown)", fontsize=10)
-    fig.tight_layout(rect=(0, 0.07, 1, 0.95))
-    out = atomic.save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path, rect=(0, 0.07, 1, 0.95))
 
 
 def metrics_figure(results: dict, path: str | Path) -> Path:
@@ -149,10 +173,7 @@ def metrics_figure(results: dict, path: str | Path) -> Path:
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
     fig.suptitle(f"{results['scenario']}: {results['episodes']} paired episodes (successful ones)", fontsize=11)
-    fig.tight_layout()
-    out = atomic.save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def success_batch_figure(results: dict, path: str | Path) -> Path:
@@ -177,10 +198,7 @@ def success_batch_figure(results: dict, path: str | Path) -> Path:
     ax.axhline(80, color="0.5", ls=":", lw=1)
     ax.legend(fontsize=8, loc="lower right")
     ax.set_title(f"{results['scenario']}: success rate per batch", fontsize=11)
-    fig.tight_layout()
-    out = atomic.save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def ablation_figure(results: dict, path: str | Path) -> Path:
@@ -205,10 +223,7 @@ def ablation_figure(results: dict, path: str | Path) -> Path:
     axes[0].set_xlim(0, 105)
     fig.suptitle(f"Ablation of IPF, {results['scenario']}, {results['episodes']} paired episodes from seed "
                  f"{results['seed']} (95% bootstrap intervals; failures at T_max)", fontsize=10)
-    fig.tight_layout()
-    out = atomic.save_figure(fig, path, dpi=110)
-    plt.close(fig)
-    return out
+    return _save(fig, path)
 
 
 def benchmark_figures(results: dict, traces: dict[str, dict], out: str | Path) -> list[Path]:
@@ -238,10 +253,8 @@ def stages_figure(stages: list[tuple[str, dict]], events: list, dt: float, path:
     _figure_legend(fig, flat[0])
     if title:
         fig.suptitle(title, fontsize=11)
-    fig.tight_layout(rect=(0, 0.5 / (4.6 * rows + 0.6), 1, 1 - 0.3 / (4.6 * rows + 0.6)), h_pad=1.5)
-    out = atomic.save_figure(fig, path, dpi=100)
-    plt.close(fig)
-    return out
+    height = 4.6 * rows + 0.6
+    return _save(fig, path, dpi=100, rect=(0, 0.5 / height, 1, 1 - 0.3 / height), h_pad=1.5)
 
 
 def frame_image(snap: dict, events: list, dt: float, px: int = 320) -> np.ndarray:

@@ -20,7 +20,6 @@ from pathlib import Path
 from typing import Any
 
 import auv_hunt_env
-from baselines.bench.atomic import save_figure
 
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
 from .checkpoint import save_checkpoint
@@ -45,25 +44,14 @@ def curriculum_algo(recurrent: bool):
 
 
 def plot_curriculum(history: list[dict], path: Path, title: str) -> None:
-    import matplotlib
+    from baselines.bench.figures import success_curve_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(7, 3.8))
-    stages = list(dict.fromkeys(h["stage"] for h in history))
-    for s in stages:
+    lines = []
+    for s in dict.fromkeys(h["stage"] for h in history):
         hs = [h for h in history if h["stage"] == s]
-        ax.plot([h["timesteps"] for h in hs], [h["success_rate"] for h in hs], "o-", label=s, ms=3)
-    ax.set_xlabel("timesteps (agent steps)")
-    ax.set_ylabel("eval success rate")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(alpha=0.3)
-    ax.legend(fontsize=7)
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
+        lines.append(([h["timesteps"] for h in hs], [h["success_rate"] for h in hs], "o-", {"label": s, "ms": 3}))
+    success_curve_figure(lines, path, title, "timesteps (agent steps)", "eval success rate", figsize=(7, 3.8),
+                         legend_fontsize=7)
 
 
 def _ppo_kwargs(n_slots: int, fine_tune: bool) -> dict[str, Any]:

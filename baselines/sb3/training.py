@@ -19,7 +19,6 @@ from typing import Any
 import auv_hunt_env
 import baselines
 from baselines import identity
-from baselines.bench.atomic import save_figure
 from baselines.bench.spec import parse_overrides
 
 from . import checkpoint
@@ -60,21 +59,10 @@ def config_to_json(cfg) -> dict[str, Any]:
 
 
 def plot_curve(history: list[dict], path: Path, title: str) -> None:
-    import matplotlib
+    from baselines.bench.figures import success_curve_figure
 
-    matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    fig, ax = plt.subplots(figsize=(6, 3.5))
-    ax.plot([h["timesteps"] for h in history], [h["success_rate"] for h in history], "o-")
-    ax.set_xlabel("timesteps (agent steps)")
-    ax.set_ylabel("eval success rate (pursuers)")
-    ax.set_ylim(-0.03, 1.03)
-    ax.grid(alpha=0.3)
-    ax.set_title(title, fontsize=9)
-    fig.tight_layout()
-    save_figure(fig, path, dpi=110)
-    plt.close(fig)
+    success_curve_figure([([h["timesteps"] for h in history], [h["success_rate"] for h in history], "o-", {})],
+                         path, title, "timesteps (agent steps)", "eval success rate (pursuers)")
 
 
 def _algo_kwargs(algo: str, n_slots: int) -> dict[str, Any]:
