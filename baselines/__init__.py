@@ -85,7 +85,7 @@ REGISTRY: dict[str, Callable[..., Any]] = {
     "ipf": _ipf, "ipf_current": _ipf_current, "pf": _pf, "pf_greedy": _pf_greedy, "pso": _pso,
     "random": _random, "chase": _chase,
     "sb3": _learned(None), "ppo": _learned("ppo"), "sac": _learned("sac"), "a2c": _learned("a2c"),
-    "rllib": lambda config, **params: importlib.import_module("baselines.rllib").RLlibPolicy(config, **params),
+    "rllib": lambda config, **params: importlib.import_module("baselines.rllib_policy").RLlibPolicy(config, **params),
     "recurrent_ppo": _learned("recurrent_ppo"),
 }
 
