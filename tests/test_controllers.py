@@ -6,8 +6,8 @@ import pytest
 import auv_hunt_env
 import baselines
 from baselines.protocol import DISCRETE_ACTIONS, decode_team
+from baselines.scripted.assignment import TaskAssigner
 from baselines.scripted.pso import PSOParams, pso_waypoints
-from baselines.scripted.ring import TaskAssigner
 
 NAMES = ("ipf", "pf", "pf_greedy", "pso", "random", "chase")
 

@@ -4,7 +4,8 @@
     memory.py    ObstacleMemory, the team's grid of sonar hits
     fields.py    the obstacle field: sonar and AUV repulsion, safety filter
     degrees.py   IPF's dispersion, homodromous and district degrees and the descent of U = sum w / H
-    ring.py      TaskAssigner and the staged ring slots of IPF and PSO (RingMixin)
+    assignment.py  TaskAssigner, the hunters' assignment to targets
+    ring.py      the staged ring slots of IPF and PSO (RingMixin)
     pf.py        the paper's PF: assignment, exploring pull, ring, obstacle field (IPF without the degrees)
     ipf.py       IPF = PF + the three degrees
     pf_greedy.py, pso.py, random_policy.py, chase.py   the other policies and their parameter dataclasses

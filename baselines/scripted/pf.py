@@ -2,7 +2,7 @@
 
 The paper compares IPF with "PF", which "doesn't have the function of
 cooperation"; the cooperation IPF adds is the three degrees. So `pf` keeps
-eqs. 1-3 without them: task assignment (`ring.TaskAssigner`), the eq. 2
+eqs. 1-3 without them: task assignment (`assignment.TaskAssigner`), the eq. 2
 exploring pull toward the nearest unexplored cell, pursuit and encirclement in
 ring slots (`ring`), Ge-Cui obstacle repulsion and the escape
 (`ScriptedTeam`). `IPF` is this class plus the degrees (`explorer_pushes`).
