@@ -68,7 +68,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--out", required=True, help="models/NAME")
     ap.add_argument("--recurrent", action="store_true", help="LSTM policy (sb3-contrib RecurrentPPO)")
     ap.add_argument("--no-imitation", action="store_true", help="skip demos/BC/DAgger: PPO from scratch")
-    ap.add_argument("--teacher", default="ipf")
+    ap.add_argument("--teacher", default="ipf", help="NAME[key=value;...]; NAME_markov resets its state every step "
+                    "(baselines.sb3.imitation.MARKOV_IPF)")
+    ap.add_argument("--shuffle-velocity", action="store_true",
+                    help="permute the own-velocity inputs across each BC batch (against the copycat shortcut)")
     ap.add_argument("--demo-stages", default="cur1_open50,cur2_obst70,cur3_two90,cur5_comparison")
     ap.add_argument("--demo-episodes", type=int, default=30, help="IPF episodes per demo stage")
     ap.add_argument("--bc-epochs", type=int, default=4)
@@ -131,6 +134,9 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"[demos] {st}: {len(d['obs'])} samples in {time.perf_counter() - t:.0f} s", flush=True)
             sets.append(p)
         policy = I.new_policy(final_cfg, recurrent=a.recurrent, seed=a.seed)
+        shuffle = None
+        if a.shuffle_velocity:
+            shuffle = auv_hunt_env.ObservationLayout("pursuers", final_cfg).parts["velocity"][0]
         bc_path = stem.with_name(stem.name + "_bc.pth")
         meta = {"recurrent": a.recurrent, "net_arch": [256, 256], "lstm": 64 if a.recurrent else None}
         done_rounds = log.get("dagger_done", -1)
@@ -141,7 +147,7 @@ def main(argv: list[str] | None = None) -> int:
         else:
             demos = I.merge(*sets)
             t = time.perf_counter()
-            h = I.bc_train(policy, demos, epochs=a.bc_epochs, seq_len=a.seq_len,
+            h = I.bc_train(policy, demos, epochs=a.bc_epochs, seq_len=a.seq_len, shuffle_columns=shuffle,
                            value_targets=I.discounted_returns(demos), seed=a.seed, progress=not a.no_progress)
             _save_policy(policy, bc_path, meta | {"history": h})
             log["phases"]["bc"] = {"samples": len(demos["obs"]), "seconds": time.perf_counter() - t, **h}
@@ -168,6 +174,7 @@ def main(argv: list[str] | None = None) -> int:
             sets += new
             demos = I.merge(*sets)
             h = I.bc_train(policy, demos, epochs=max(1, a.bc_epochs // 2), seq_len=a.seq_len, lr=5e-4,
+                           shuffle_columns=shuffle,
                            value_targets=I.discounted_returns(demos), seed=a.seed + r + 1,
                            progress=not a.no_progress)
             _save_policy(policy, bc_path, meta | {"history": h, "dagger_rounds": r + 1})
@@ -178,17 +185,9 @@ def main(argv: list[str] | None = None) -> int:
         if "bc_eval" not in log:
             from baselines.sb3.policy import LearnedPolicy
 
-            class _Wrap:  # the cloned policy as a model for LearnedPolicy
-                def __init__(self, pol):
-                    self.policy, self.observation_space = pol, pol.observation_space
-
-                def predict(self, obs, state=None, episode_start=None, deterministic=True):
-                    return self.policy.predict(obs, state=state, episode_start=episode_start,
-                                               deterministic=deterministic)
-
             res = {}
             for st in (stages[0], stages[-1]):
-                res[st] = evaluate(auv_hunt_env.make_scenario(st), "pursuers", LearnedPolicy(_Wrap(policy)),
+                res[st] = evaluate(auv_hunt_env.make_scenario(st), "pursuers", LearnedPolicy(policy),
                                    episodes=a.eval_episodes, seed=EVAL_SEED)
             log["bc_eval"] = res
             save_log()

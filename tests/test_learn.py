@@ -212,6 +212,52 @@ def test_shadow_teacher_is_fed_the_learner_trajectory():
             assert np.allclose(labels[names[d["agent"][r]]], d["act"][r])
 
 
+def test_markov_teacher_is_a_function_of_the_observations():
+    """`NAME_markov[...]`: the same observations give the same actions whatever came before; the parameters are
+    the policy's (validated by it)."""
+    from baselines.sb3 import imitation as I
+
+    cfg = auv_hunt_env.make_scenario("cur1_open50")
+    teacher = I.make_teacher(I.MARKOV_IPF, cfg)
+    assert isinstance(teacher, I.MarkovTeacher) and teacher.policy.params.ring_staging is False
+    env = auv_hunt_env.parallel_env(cfg)
+    obs0, _ = env.reset(seed=3)
+    teacher.reset(seed=3)
+    first = teacher.act(obs0)
+    obs = obs0
+    for _ in range(30):
+        obs, *_ = env.step(teacher.act(obs))
+    again = teacher.act(obs0)  # after 30 steps of history
+    assert all(np.array_equal(first[a], again[a]) for a in first)
+    stateful = I.make_teacher("ipf", cfg)
+    assert not isinstance(stateful, I.MarkovTeacher)
+    with pytest.raises(ValueError, match="ring_staging"):
+        I.make_teacher("ipf_markov[ring_staging=3]", cfg)
+
+
+def test_bc_shuffled_columns_cannot_be_copied():
+    """A label that equals two input columns is learnt from them, unless `shuffle_columns` permutes them across
+    each batch (the copycat guard): then the validation error stays near the label variance."""
+    import torch
+
+    from baselines.sb3 import imitation as I
+
+    cfg = auv_hunt_env.make_scenario("cur1_open50")
+    rng = np.random.default_rng(0)
+    n = 4000
+    obs = rng.uniform(-1, 1, (n, 211)).astype(np.float32)
+    demos = {"obs": obs, "act": obs[:, 2:4].copy(), "episode": np.arange(n) // 100, "agent": np.zeros(n, np.int16),
+             "step": np.arange(n) % 100}
+    errs = {}
+    for shuffle in (None, slice(2, 4)):
+        torch.manual_seed(0)
+        pol = I.new_policy(cfg, net_arch=(64,))
+        errs[shuffle is None] = I.bc_train(pol, demos, epochs=8, batch_size=128, lr=3e-3, val_fraction=0.2,
+                                           shuffle_columns=shuffle)["val_mse"][-1]
+    variance = float(((demos["act"] - demos["act"].mean(0)) ** 2).sum(1).mean())  # about 2/3
+    assert errs[True] < 0.1 * variance and errs[False] > 0.8 * variance
+
+
 # model fitting, bench --targets ---------------------------------------------------------------------
 
 

@@ -14,8 +14,11 @@ not end the episode; the teacher runs in *shadow mode*: it is fed the learner's 
 every step (IPF is stateful: assignment, explore goals, sonar memory, escape timers) and its action is the
 label. `beta` is the chance per step that the teacher's action is executed instead (0: learner only).
 
-The teacher may be `"ipf"` or `"ipf_markov"`: IPF with its private state reset before every decision, so its
-action is a function of the current observation alone (what a memoryless learner can know).
+The teacher is a `--policies`-style entry, `NAME[key=value;...]`; the suffix `_markov` on the name (for
+example `ipf_markov[ring_staging=false]`) resets the policy's private state before every decision, so its action
+is a function of the current observations alone (what a memoryless learner can know). `MARKOV_IPF` is the
+teacher the pipeline uses: IPF without the four rules that need memory (sonar memory, local escape, waiting
+ring, ring staging), which the ablation shows IPF does not need on `comparison`.
 """
 
 from __future__ import annotations
@@ -28,7 +31,7 @@ import numpy as np
 import auv_hunt_env
 import baselines
 
-__all__ = ["MarkovTeacher", "make_teacher", "collect", "new_policy", "policy_state", "load_policy_state",
+__all__ = ["MarkovTeacher", "MARKOV_IPF", "make_teacher", "collect", "new_policy", "policy_state", "load_policy_state",
            "bc_train", "discounted_returns", "DEMO_SEED"]
 
 DEMO_SEED = 100_000
@@ -48,10 +51,17 @@ class MarkovTeacher:
         return self.policy.act(observations)
 
 
-def make_teacher(name: str, cfg) -> Any:
-    if name.endswith("_markov"):
-        return MarkovTeacher(baselines.make(name[:-len("_markov")], config=cfg))
-    return baselines.make(name, config=cfg)
+MARKOV_IPF = "ipf_markov[sonar_memory=false;local_escape=false;waiting_ring=false;ring_staging=false]"
+
+
+def make_teacher(text: str, cfg) -> Any:
+    """The team policy of a teacher entry `NAME[key=value;...]` (`NAME_markov`: state reset every decision)."""
+    from baselines.bench.spec import parse_policies
+
+    (spec,) = parse_policies(text)
+    name, markov = (spec.name[:-len("_markov")], True) if spec.name.endswith("_markov") else (spec.name, False)
+    policy = baselines.make(name, config=cfg, **dict(spec.params))
+    return MarkovTeacher(policy) if markov else policy
 
 
 def _config(stage: Any, overrides: dict | None) -> Any:
@@ -237,19 +247,25 @@ def load_policy_state(state: dict[str, Any], env: Any = None) -> Any:
 
 def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: int = 1024, lr: float = 1e-3,
              seq_len: int = 32, value_targets: np.ndarray | None = None, val_fraction: float = 0.05,
-             seed: int = 0, log_std: float | None = -1.0, progress: bool = False) -> dict[str, list[float]]:
+             seed: int = 0, log_std: float | None = -1.0, shuffle_columns: slice | None = None,
+             progress: bool = False) -> dict[str, list[float]]:
     """Behaviour cloning on `policy` (SB3 ActorCriticPolicy or RecurrentActorCriticPolicy) in place.
 
     Loss: MSE between the policy's mean action and the label, plus 0.5 x the value loss against
     `value_targets` (discounted returns, if given). Recurrent policies train on windows of `seq_len` steps of
     one agent's trajectory (LSTM state zero at each window start). Episodes, not samples, are split into
     train / validation. `log_std`: set the Gaussian's log std after training (exploration for PPO).
+    `shuffle_columns`: observation columns (the AUV's own velocity) permuted across each training batch, so the
+    clone cannot copy its previous action from its velocity (the "copycat" shortcut of behaviour cloning: a
+    teacher's action is close to its last one, which the velocity shows; cloned with it, the policy keeps going
+    where it was going and does not start from rest).
     Returns {"train_mse": [...], "val_mse": [...]} per epoch.
     """
     import torch
     import torch.nn.functional as F
 
     rng = np.random.default_rng(seed)
+    gen = torch.Generator().manual_seed(seed)
     obs = torch.as_tensor(demos["obs"])
     act = torch.as_tensor(np.clip(demos["act"], -1, 1))
     vt = None if value_targets is None else torch.as_tensor(value_targets, dtype=torch.float32)
@@ -296,7 +312,11 @@ def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: in
                     k = float(m.sum())
                 else:
                     idx = torch.as_tensor(b)
-                    features = policy.extract_features(obs[idx], policy.pi_features_extractor)
+                    x = obs[idx]
+                    if train and shuffle_columns is not None:
+                        x = x.clone()
+                        x[:, shuffle_columns] = x[torch.randperm(len(x), generator=gen), shuffle_columns]
+                    features = policy.extract_features(x, policy.pi_features_extractor)
                     latent_pi, latent_vf = policy.mlp_extractor(features)
                     mean = policy.action_net(latent_pi)
                     err = ((mean - act[idx]) ** 2).sum(-1)
