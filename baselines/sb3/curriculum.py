@@ -157,6 +157,10 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
         venv.close()
         h = state["history"]
         if not h or h[-1]["timesteps"] != model.num_timesteps or h[-1]["stage"] != stages[k]:
+            if budget <= 0 and not hasattr(model, "_logger"):  # never learned (timesteps=0: the cloned weights)
+                from stable_baselines3.common.logger import Logger
+
+                model.set_logger(Logger(folder=None, output_formats=[]))
             cb.init_callback(model)
             cb.run()
         if last_stage or model.num_timesteps >= timesteps:
