@@ -330,3 +330,43 @@ def test_recurrent_learned_policy_keeps_state_per_agent(tmp_path):
     pol.reset()
     assert not pol.recurrent.states
     assert math.isfinite(st["total_path_length_m"])
+
+
+def test_square_symmetries_map_observations_of_the_mirrored_world():
+    """The observation of a rotated or mirrored world (no obstacles) is the symmetry applied to the original's:
+    exactly for positions, velocities, sonar, targets and teammates; the explored fractions only up to the fine
+    grid's discretisation at partly seen cells (the fine cells do not split the coarse ones symmetrically). The
+    eight maps form a group (rotation^4 and mirror^2 are the identity)."""
+    from baselines.sb3.symmetry import MATRICES, Symmetries
+
+    cfg = auv_hunt_env.make_scenario("cur1_open50")
+    assert cfg.n_obstacles == 0
+    size, c = cfg.area_size, cfg.area_size / 2
+    rng = np.random.default_rng(0)
+    auvs, tgt = rng.uniform(5, size - 5, (cfg.n_auvs, 2)), np.array([[c + 3.0, c - 2.0]])
+
+    def observe(a, t, m_act):
+        env = auv_hunt_env.parallel_env(cfg.replace(auv_starts=tuple(map(tuple, a)),
+                                                    target_starts=tuple(map(tuple, t))))
+        obs, _ = env.reset(seed=1)
+        obs, *_ = env.step({n: np.array([0.6, -0.3], np.float32) @ m_act.T for n in obs})
+        return env.observation_layout("pursuers"), obs
+
+    sym = None
+    for g, m in enumerate(MATRICES):
+        if g == 0:
+            lay, base = observe(auvs, tgt, m.astype(np.float32))
+            sym = Symmetries(lay)
+        lay, obs = observe((auvs - c) @ m.T + c, (tgt - c) @ m.T + c, m.astype(np.float32))
+        cells = lay.parts["explored"][0]
+        for n in obs:
+            mapped, act = sym.apply(base[n][None], np.array([[0.6, -0.3]]), g)
+            exact = np.ones(lay.size, bool)
+            exact[cells] = False
+            assert np.allclose(mapped[0][exact], obs[n][exact], atol=1e-5)
+            seen, want = mapped[0][cells], obs[n][cells]
+            assert np.abs(seen - want).mean() < 0.1 and np.mean((seen >= 0.95) == (want >= 0.95)) > 0.9
+            assert np.allclose(act[0], np.array([0.6, -0.3]) @ m.T)
+    p = sym.obs_maps
+    identity = np.eye(lay.size)
+    assert np.array_equal(np.linalg.matrix_power(p[1], 4), identity) and np.array_equal(p[4] @ p[4], identity)

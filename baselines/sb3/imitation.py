@@ -248,7 +248,7 @@ def load_policy_state(state: dict[str, Any], env: Any = None) -> Any:
 def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: int = 1024, lr: float = 1e-3,
              seq_len: int = 32, value_targets: np.ndarray | None = None, val_fraction: float = 0.05,
              seed: int = 0, log_std: float | None = -1.0, shuffle_columns: slice | None = None,
-             progress: bool = False) -> dict[str, list[float]]:
+             augment: Any = None, progress: bool = False) -> dict[str, list[float]]:
     """Behaviour cloning on `policy` (SB3 ActorCriticPolicy or RecurrentActorCriticPolicy) in place.
 
     Loss: MSE between the policy's mean action and the label, plus 0.5 x the value loss against
@@ -258,7 +258,8 @@ def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: in
     `shuffle_columns`: observation columns (the AUV's own velocity) permuted across each training batch, so the
     clone cannot copy its previous action from its velocity (the "copycat" shortcut of behaviour cloning: a
     teacher's action is close to its last one, which the velocity shows; cloned with it, the policy keeps going
-    where it was going and does not start from rest).
+    where it was going and does not start from rest). `augment`: a `symmetry.Symmetries` of the layout; each
+    training sample is seen through one of the square's eight symmetries drawn at random (MLP only).
     Returns {"train_mse": [...], "val_mse": [...]} per epoch.
     """
     import torch
@@ -312,14 +313,16 @@ def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: in
                     k = float(m.sum())
                 else:
                     idx = torch.as_tensor(b)
-                    x = obs[idx]
+                    x, y = obs[idx], act[idx]
+                    if train and augment is not None:
+                        x, y = augment.random_batch(x, y, gen)
                     if train and shuffle_columns is not None:
                         x = x.clone()
                         x[:, shuffle_columns] = x[torch.randperm(len(x), generator=gen), shuffle_columns]
                     features = policy.extract_features(x, policy.pi_features_extractor)
                     latent_pi, latent_vf = policy.mlp_extractor(features)
                     mean = policy.action_net(latent_pi)
-                    err = ((mean - act[idx]) ** 2).sum(-1)
+                    err = ((mean - y) ** 2).sum(-1)
                     loss = err.mean()
                     if vt is not None:
                         loss = loss + 0.5 * F.mse_loss(policy.value_net(latent_vf).flatten(), vt[idx])
