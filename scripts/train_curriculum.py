@@ -72,6 +72,8 @@ def main(argv: list[str] | None = None) -> int:
                     "(baselines.sb3.imitation.MARKOV_IPF)")
     ap.add_argument("--shuffle-velocity", action="store_true",
                     help="permute the own-velocity inputs across each BC batch (against the copycat shortcut)")
+    ap.add_argument("--augment-symmetry", action="store_true",
+                    help="BC sees each sample through one of the square's 8 symmetries (baselines.sb3.symmetry)")
     ap.add_argument("--demo-stages", default="cur1_open50,cur2_obst70,cur3_two90,cur5_comparison")
     ap.add_argument("--demo-episodes", type=int, default=30, help="IPF episodes per demo stage")
     ap.add_argument("--bc-epochs", type=int, default=4)
@@ -134,9 +136,13 @@ def main(argv: list[str] | None = None) -> int:
                 print(f"[demos] {st}: {len(d['obs'])} samples in {time.perf_counter() - t:.0f} s", flush=True)
             sets.append(p)
         policy = I.new_policy(final_cfg, recurrent=a.recurrent, seed=a.seed)
-        shuffle = None
-        if a.shuffle_velocity:
-            shuffle = auv_hunt_env.ObservationLayout("pursuers", final_cfg).parts["velocity"][0]
+        layout = auv_hunt_env.ObservationLayout("pursuers", final_cfg)
+        shuffle = layout.parts["velocity"][0] if a.shuffle_velocity else None
+        augment = None
+        if a.augment_symmetry:
+            from baselines.sb3.symmetry import Symmetries
+
+            augment = Symmetries(layout)
         bc_path = stem.with_name(stem.name + "_bc.pth")
         meta = {"recurrent": a.recurrent, "net_arch": [256, 256], "lstm": 64 if a.recurrent else None}
         done_rounds = log.get("dagger_done", -1)
@@ -148,6 +154,7 @@ def main(argv: list[str] | None = None) -> int:
             demos = I.merge(*sets)
             t = time.perf_counter()
             h = I.bc_train(policy, demos, epochs=a.bc_epochs, seq_len=a.seq_len, shuffle_columns=shuffle,
+                           augment=augment,
                            value_targets=I.discounted_returns(demos), seed=a.seed, progress=not a.no_progress)
             _save_policy(policy, bc_path, meta | {"history": h})
             log["phases"]["bc"] = {"samples": len(demos["obs"]), "seconds": time.perf_counter() - t, **h}
@@ -174,7 +181,7 @@ def main(argv: list[str] | None = None) -> int:
             sets += new
             demos = I.merge(*sets)
             h = I.bc_train(policy, demos, epochs=max(1, a.bc_epochs // 2), seq_len=a.seq_len, lr=5e-4,
-                           shuffle_columns=shuffle,
+                           shuffle_columns=shuffle, augment=augment,
                            value_targets=I.discounted_returns(demos), seed=a.seed + r + 1,
                            progress=not a.no_progress)
             _save_policy(policy, bc_path, meta | {"history": h, "dagger_rounds": r + 1})
