@@ -340,8 +340,15 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
     m = len(pos)
     h_d, delta, mu, sigma = state
     sectors = _heading_sectors(angle, SECTORS)
-    moved = sectors[moving]
-    n = len(moved)
+    n = 0
+    for i in range(m):
+        n += moving[i]
+    moved = np.empty(n, sectors.dtype)  # sectors[moving], without compiling boolean indexing
+    q = 0
+    for i in range(m):
+        if moving[i]:
+            moved[q] = sectors[i]
+            q += 1
     h_h = _sector_sum(moved, SECTORS) / (n * (n - 1) // 2) / (SECTORS // 2) if n >= 2 else 1.0
     dist = _district_of(pos, area, k)
     seen = np.zeros(n_districts, np.bool_)
@@ -351,10 +358,13 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
             seen[dist[i]] = True
             n_occ += 1
     h_dd = n_occ / min(m, n_districts) if m > 0 else 1.0
+    p0 = _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, area)
+    p1 = _homodromous_descent(pos, vel, sectors, SECTORS, MOVING)
+    p2 = _district_descent(pos, area, _district_unexplored(explored, k, n_districts), k, n_districts, area)
     out = np.empty((3, m, 2))
-    out[0] = _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, area)
-    out[1] = _homodromous_descent(pos, vel, sectors, SECTORS, MOVING)
-    out[2] = _district_descent(pos, area, _district_unexplored(explored, k, n_districts), k, n_districts, area)
+    for i in range(m):  # element copies: an array slice assignment would compile numba's error formatter
+        for c in range(2):
+            out[0, i, c], out[1, i, c], out[2, i, c] = p0[i, c], p1[i, c], p2[i, c]
     sums = np.zeros(4)
     for d in range(3):
         for i in range(m):
