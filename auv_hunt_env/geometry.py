@@ -16,7 +16,7 @@ from numba.core import types
 from numba.experimental import structref
 
 from .jit import inline, njit
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 
 __all__ = ["PolygonSet", "Sonar", "SonarData", "covered", "nearest_surface", "near_circles", "ray_directions",
            "cast_rays"]
@@ -107,9 +107,12 @@ class SonarData(KernelData):
     FIELDS = ("dirs", "max_range", "size", "edges", "normals", "offsets", "starts", "ends", "centres", "radii")
 
 
+_sonar_data = constructor(SonarData, SonarDataType)
+
+
 @njit
 def _new_sonar_data(*fields):
-    return SonarData(*fields)
+    return _sonar_data(fields)
 
 
 define(SonarData, SonarDataType, _new_sonar_data)

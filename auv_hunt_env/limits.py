@@ -22,7 +22,7 @@ from numba.experimental import structref
 
 from .config import HuntConfig
 from .jit import njit
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 
 __all__ = ["SensorLimits", "LimitsData", "delay_steps", "remember"]
 
@@ -43,9 +43,12 @@ class LimitsData(KernelData):
               "hist_pos", "hist_vel", "hist_working", "hist_known", "hist_kpos", "hist_kvel", "hist_seen")
 
 
+_limits_data = constructor(LimitsData, LimitsDataType)
+
+
 @njit
 def _new_limits_data(*fields):
-    return LimitsData(*fields)
+    return _limits_data(fields)
 
 
 define(LimitsData, LimitsDataType, _new_limits_data)

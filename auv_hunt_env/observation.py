@@ -15,7 +15,7 @@ from numba.experimental import structref
 
 from .config import HuntConfig
 from .jit import helper, njit
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 
 __all__ = ["ObservationLayout", "ObservationFill", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS",
            "target_observations", "fill_pursuers"]
@@ -44,9 +44,12 @@ class ObservationFill(KernelData):
               "low", "high")
 
 
+_observation_fill = constructor(ObservationFill, ObservationFillType)
+
+
 @njit
 def _new_observation_fill(*fields):
-    return ObservationFill(*fields)
+    return _observation_fill(fields)
 
 
 define(ObservationFill, ObservationFillType, _new_observation_fill)

@@ -33,7 +33,7 @@ from .sensing import (
     pair_offsets,
     sense_targets,
 )
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 from .targets import TargetBehaviour, idle_target_data, target_demands
 
 __all__ = ["Perception", "PerceptionData"]
@@ -58,9 +58,12 @@ class PerceptionData(KernelData):
               "targets", "limits")
 
 
+_perception_data = constructor(PerceptionData, PerceptionDataType)
+
+
 @njit
 def _new_perception_data(*fields):
-    return PerceptionData(*fields)
+    return _perception_data(fields)
 
 
 define(PerceptionData, PerceptionDataType, _new_perception_data)

@@ -15,7 +15,7 @@ from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
 from .jit import inline, njit
 from .limits import SensorLimits
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
            "KnowledgeData", "sense_targets", "mark_explored", "merge_views", "mark_group_views"]
@@ -76,9 +76,12 @@ class MapData(KernelData):
               "explored", "coarse_explored", "coarse", "views", "view_counts", "view_coarse")
 
 
+_map_data = constructor(MapData, MapDataType)
+
+
 @njit
 def _new_map_data(*fields):
-    return MapData(*fields)
+    return _map_data(fields)
 
 
 define(MapData, MapDataType, _new_map_data)
@@ -179,9 +182,12 @@ class KnowledgeData(KernelData):
     FIELDS = ("range2", "found", "sensed", "known", "pos", "vel", "seen_at")
 
 
+_knowledge_data = constructor(KnowledgeData, KnowledgeDataType)
+
+
 @njit
 def _new_knowledge_data(*fields):
-    return KnowledgeData(*fields)
+    return _knowledge_data(fields)
 
 
 define(KnowledgeData, KnowledgeDataType, _new_knowledge_data)

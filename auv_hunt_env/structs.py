@@ -11,9 +11,11 @@ was the only contract. Each module defines its bundle next to the kernels that r
     class SonarData(KernelData):
         FIELDS = ("dirs", "max_range", ...)
 
+    _sonar_data = constructor(SonarData, SonarDataType)
+
     @njit  # auv_hunt_env.jit.njit
     def _new_sonar_data(*fields):
-        return SonarData(*fields)
+        return _sonar_data(fields)
 
     define(SonarData, SonarDataType, _new_sonar_data)
 
@@ -21,7 +23,10 @@ was the only contract. Each module defines its bundle next to the kernels that r
 are shared, not copied, so kernels update the owner's arrays in place. Bundles nest: a field may hold
 another bundle (`perception.PerceptionData` holds the others), and the Python-to-kernel call pays for
 one bundle however deep. The constructor is a cached njit function, so a bundle loads from numba's
-cache like the kernels (a `jitclass` does not). Copies and pickles rebuild the bundle from its fields.
+cache like the kernels (a `jitclass` does not). It fills the bundle through `constructor`'s intrinsic,
+which writes every field in the caller's own code: numba's structref constructor would compile a function of
+its own for each bundle type (about a tenth of a second each on the first run). Copies and pickles rebuild
+the bundle from its fields.
 """
 
 from __future__ import annotations
@@ -29,10 +34,12 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any, ClassVar
 
-from numba.core import types
+from numba.core import cgutils, types
+from numba.core.extending import intrinsic
 from numba.experimental import structref
+from numba.experimental.jitclass.base import imp_dtor
 
-__all__ = ["KernelData", "define"]
+__all__ = ["KernelData", "define", "constructor"]
 
 
 class KernelData(structref.StructRefProxy):
@@ -61,7 +68,42 @@ def _rebuild(cls: type[KernelData], fields: dict[str, Any]) -> KernelData:
 
 
 def define(cls: type[KernelData], typeclass: type[types.StructRef], new: Callable[..., KernelData]) -> None:
-    """Bind bundle class `cls` to its registered numba type class and its cached constructor `new`
-    (an njit function returning `cls(*fields)`)."""
-    structref.define_proxy(cls, typeclass, list(cls.FIELDS))
+    """Bind bundle class `cls` to its registered numba type class (boxing, unboxing) and its cached
+    constructor `new` (an njit function returning `constructor(cls, typeclass)(fields)`)."""
+    structref.define_boxing(typeclass, cls)
     cls._new = new
+
+
+def constructor(cls: type[KernelData], typeclass: type[types.StructRef]):
+    """A jit-code intrinsic `make(fields)`: a new `typeclass` instance holding the tuple `fields` in the
+    order of `cls.FIELDS`, each field typed as its value (what `structref.define_constructor` makes, without
+    compiling a function per bundle type)."""
+    names = cls.FIELDS
+
+    @intrinsic
+    def make(typingctx, fields):
+        if not isinstance(fields, types.BaseTuple) or len(fields) != len(names):
+            return None
+        inst_type = typeclass(list(zip(names, fields.types)))
+
+        def codegen(context, builder, signature, args):
+            # as numba.experimental.structref.new, then each field stored (and increfed) in place
+            data_type = inst_type.get_data_type()
+            alloc_type = context.data_model_manager[data_type].get_value_type()
+            meminfo = context.nrt.meminfo_alloc_dtor(
+                builder, context.get_constant(types.uintp, context.get_abi_sizeof(alloc_type)),
+                imp_dtor(context, builder.module, inst_type))
+            data_pointer = builder.bitcast(context.nrt.meminfo_data(builder, meminfo), alloc_type.as_pointer())
+            builder.store(cgutils.get_null_value(alloc_type), data_pointer)
+            data = cgutils.create_struct_proxy(data_type)(context, builder, ref=data_pointer)
+            for k, (name, ty) in enumerate(zip(names, fields.types)):
+                value = builder.extract_value(args[0], k)
+                context.nrt.incref(builder, ty, value)
+                setattr(data, name, value)
+            inst = context.make_helper(builder, inst_type)
+            inst.meminfo = meminfo
+            return inst._getvalue()
+
+        return inst_type(fields), codegen
+
+    return make

@@ -11,7 +11,7 @@ from numba.experimental import structref
 from .config import HuntConfig
 from .jit import helper, inline, njit
 from .rules import sort_prefix
-from .structs import KernelData, define
+from .structs import KernelData, constructor, define
 
 __all__ = ["TargetBehaviour", "TargetData", "widest_gap_bisector", "target_demands", "idle_target_data"]
 
@@ -54,9 +54,12 @@ class TargetData(KernelData):
     FIELDS = ("heading", "speed", "range2", "flee_speed", "wander_speed")
 
 
+_target_data = constructor(TargetData, TargetDataType)
+
+
 @njit
 def _new_target_data(*fields):
-    return TargetData(*fields)
+    return _target_data(fields)
 
 
 define(TargetData, TargetDataType, _new_target_data)
