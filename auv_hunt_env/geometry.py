@@ -15,7 +15,7 @@ import numpy as np
 from numba.core import types
 from numba.experimental import structref
 
-from .jit import inline, njit
+from .jit import njit
 from .structs import KernelData, constructor, define
 
 __all__ = ["PolygonSet", "Sonar", "SonarData", "covered", "nearest_surface", "near_circles", "ray_directions",
@@ -215,44 +215,37 @@ def cast_rays(origins, circles, sonar, out):
 
 def covered(points: np.ndarray, circles: np.ndarray, polygons: PolygonSet) -> np.ndarray:
     """(P,) True where a point lies inside or on a circle (C, 3) or one of the
-    convex `polygons`: where `nearest_surface` (without walls) is not positive."""
-    out = np.empty(len(points), bool)
+    convex `polygons`: where `nearest_surface` (without walls) is not positive.
+
+    Inside a polygon: on the inner side of all its edges; a point less than 1e-9 outside is tested for lying
+    on an edge exactly as `_polygon_distance` measures it (the distance is at least the largest outer side).
+    NumPy, one pass per obstacle: it runs once per layout (the explored map's free cells), where a kernel
+    would only add to the first run's compile."""
+    pts = np.ascontiguousarray(points, float).reshape(-1, 2)
+    x, y = pts[:, 0], pts[:, 1]
+    hit = np.zeros(len(pts), bool)
+    for cx, cy, r in np.asarray(circles, float).reshape(-1, 3):
+        dx, dy = x - cx, y - cy
+        hit |= np.sqrt(dx * dx + dy * dy) - r <= 0.0
     p = polygons
-    _covered(np.ascontiguousarray(points, float).reshape(-1, 2), np.ascontiguousarray(circles, float).reshape(-1, 3),
-             p.edges, p.normals, p.offsets, p.starts, p.ends, out)
-    return out
+    for s, e in zip(p.starts, p.ends):
+        side = (x[:, None] * p.normals[s:e, 0] + y[:, None] * p.normals[s:e, 1] - p.offsets[s:e]).max(axis=1)
+        hit |= side <= 0.0
+        near = np.flatnonzero(~hit & (side < 1e-9))
+        if len(near):
+            hit[near] = _on_edges(x[near], y[near], p.edges[s:e])
+    return hit
 
 
-@njit
-def _covered(points, circles, edges, normals, offsets, starts, ends, out):
-    """`covered` into `out`. Inside a polygon: on the inner side of all its
-    edges; a point less than 1e-9 outside is tested for lying on an edge
-    exactly as `_polygon_distance` measures it (the distance is at least the
-    largest outer side)."""
-    for p in range(points.shape[0]):
-        x, y = points[p, 0], points[p, 1]
-        hit = False
-        for c in range(circles.shape[0]):
-            dx, dy = x - circles[c, 0], y - circles[c, 1]
-            hit = hit or math.sqrt(dx * dx + dy * dy) - circles[c, 2] <= 0.0
-        for k in range(starts.shape[0]):
-            side = -np.inf
-            for e in range(starts[k], ends[k]):
-                side = max(side, x * normals[e, 0] + y * normals[e, 1] - offsets[e])
-            hit = hit or side <= 0.0 or (side < 1e-9 and _on_edges(x, y, edges[starts[k]:ends[k]]))
-        out[p] = hit
-
-
-@inline
-def _on_edges(x, y, edges):
-    """Whether (x, y) is at distance 0 from one of the segments `edges` (E, 4)."""
-    for e in range(edges.shape[0]):
-        ax, ay, abx, aby = edges[e, 0], edges[e, 1], edges[e, 2] - edges[e, 0], edges[e, 3] - edges[e, 1]
-        s = min(max(((x - ax) * abx + (y - ay) * aby) / max(abx * abx + aby * aby, 1e-12), 0.0), 1.0)
+def _on_edges(x: np.ndarray, y: np.ndarray, edges: np.ndarray) -> np.ndarray:
+    """Whether each point (x, y) is at distance 0 from one of the segments `edges` (E, 4)."""
+    on = np.zeros(len(x), bool)
+    for ax, ay, bx, by in edges:
+        abx, aby = bx - ax, by - ay
+        s = np.minimum(np.maximum(((x - ax) * abx + (y - ay) * aby) / max(abx * abx + aby * aby, 1e-12), 0.0), 1.0)
         dx, dy = x - (ax + s * abx), y - (ay + s * aby)
-        if math.sqrt(dx * dx + dy * dy) == 0.0:
-            return True
-    return False
+        on |= np.sqrt(dx * dx + dy * dy) == 0.0
+    return on
 
 
 def nearest_surface(

@@ -11,7 +11,8 @@
 
 `SensorLimits.draw(rng)` draws the step's noise and detections from the env's generator, only for
 the fields that are not at their defaults, so default episodes use the generator exactly as before.
-The kernels (`sensing.sense_targets`, `observation.fill_pursuers`) read the `LimitsData` bundle.
+The kernels (`sensing.sense_targets`, `observation.fill_pursuers`) read the `LimitsData` bundle, or get None
+when every limit is off (the default), so that their limit code is not even compiled.
 """
 
 from __future__ import annotations
@@ -60,17 +61,19 @@ def delay_steps(cfg: HuntConfig) -> int:
 
 
 class SensorLimits:
-    """One episode's limits: the arrays the kernels read (`kernel_data`), redrawn by `draw`."""
+    """One episode's limits: the arrays the kernels read (`kernel_data`; None when every limit is off, so the
+    kernels compile without their code), redrawn by `draw`."""
 
     def __init__(self, cfg: HuntConfig):
         a, t, r = cfg.n_auvs, cfg.n_targets, cfg.n_rays
         self.cfg = cfg
         self.noisy, self.sonar_on = cfg.position_noise > 0, cfg.sonar_noise > 0
+        self.on = self.noisy or self.sonar_on or cfg.detection_prob < 1.0 or delay_steps(cfg) > 0  # any limit
         self.detect = np.ones((t, a), bool)
         self.target_noise, self.mate_noise = np.zeros((a, t, 2)), np.zeros((a, a, 2))
         self.sonar_noise = np.zeros((a, r))
         d = delay_steps(cfg)
-        self.kernel_data = LimitsData.build(
+        self.kernel_data = None if not self.on else LimitsData.build(
             noisy=self.noisy, target_noise=self.target_noise, mate_noise=self.mate_noise, sonar_on=self.sonar_on,
             sonar_noise=self.sonar_noise, detect=self.detect, delay=d, head=np.zeros(1, np.int64),
             filled=np.zeros(1, bool), hist_pos=np.zeros((d, a, 2)), hist_vel=np.zeros((d, a, 2)),

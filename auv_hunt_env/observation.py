@@ -240,8 +240,8 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
     own state and sonar, what it knows of the targets (`knowledge`, a `sensing.KnowledgeData`; a target
     reads as caught unless it is `free` and not `caught` this step), teammates in its communication group
     (others read as zeros), the coarse map it sees (`coarse`, one row per AUV or one shared row) and the
-    time; clipped to the bounds. `limits` (`limits.LimitsData`): sonar and teammate position noise,
-    teammates as they were `delay` steps ago."""
+    time; clipped to the bounds. `limits` (`limits.LimitsData`, or None when every limit is off: that code
+    is then not compiled): sonar and teammate position noise, teammates as they were `delay` steps ago."""
     inv_size, inv_vs, inv_range, inv_tl = fill.inv_size, fill.inv_vs, fill.inv_range, fill.inv_tl
     o_sonar, o_targets, o_mates = fill.o_sonar, fill.o_targets, fill.o_mates
     o_explored, o_time, low, high = fill.o_explored, fill.o_time, fill.low, fill.high
@@ -253,7 +253,7 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
         row[0], row[1] = px * 2.0 - 1.0, py * 2.0 - 1.0
         row[2], row[3] = vel[i, 0] * inv_vs, vel[i, 1] * inv_vs
         for r in range(n_rays):
-            if limits.sonar_on:
+            if limits is not None and limits.sonar_on:
                 row[o_sonar + r] = min(max(rays[i, r] + limits.sonar_noise[i, r], 0.0), 1.0 / inv_range) * inv_range
             else:
                 row[o_sonar + r] = rays[i, r] * inv_range
@@ -269,7 +269,7 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
                     row[c + m] = 0.0
         c = o_mates
         m_pos, m_vel, m_working = pos, vel, working
-        if limits.delay > 0 and limits.filled[0]:
+        if limits is not None and limits.delay > 0 and limits.filled[0]:
             h = limits.head[0]
             m_pos, m_vel, m_working = limits.hist_pos[h], limits.hist_vel[h], limits.hist_working[h]
         for k in range(n):
@@ -278,7 +278,7 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
             if groups[k] == groups[i]:
                 row[c] = 1.0 if m_working[k] else 0.0
                 kx, ky = m_pos[k, 0], m_pos[k, 1]
-                if limits.noisy:
+                if limits is not None and limits.noisy:
                     kx, ky = kx + limits.mate_noise[i, k, 0], ky + limits.mate_noise[i, k, 1]
                 row[c + 1], row[c + 2] = kx * inv_size - px, ky * inv_size - py
                 row[c + 3], row[c + 4] = m_vel[k, 0] * inv_vs, m_vel[k, 1] * inv_vs

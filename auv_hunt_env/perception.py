@@ -51,11 +51,11 @@ class PerceptionData(KernelData):
     (`capture_radius2` m^2, `capture_count`, `capture_hold_steps`), `Perception`'s arrays (`rays`,
     `rel`, `d2`, `groups`, `previous_groups`, `hold`, `new_found`, `caught`) and the bundles of the
     modules it chains: `sonar` (`SonarData`), `knowledge` (`KnowledgeData`), `explored` (`MapData`),
-    `fill` (`ObservationFill`), `targets` (`TargetData`), `limits` (`LimitsData`)."""
+    `fill` (`ObservationFill`), `targets` (`TargetData`)."""
 
     FIELDS = ("n_auvs", "comm_range", "capture_radius2", "capture_count", "capture_hold_steps", "rays", "rel", "d2",
               "groups", "previous_groups", "hold", "new_found", "caught", "sonar", "knowledge", "explored", "fill",
-              "targets", "limits")
+              "targets")
 
 
 _perception_data = constructor(PerceptionData, PerceptionDataType)
@@ -101,12 +101,12 @@ class Perception:
             rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups, hold=self.hold,
             new_found=self.new_found, caught=self.caught, sonar=sonar.kernel_data, knowledge=knowledge.kernel_data,
             explored=explored.kernel_data, fill=layout.base.fill_data(),
-            targets=targets.kernel_data if targets is not None else idle_target_data(),
-            limits=self.limits.kernel_data)
+            targets=targets.kernel_data if targets is not None else idle_target_data())
         # None: a code path this config does not take, so `_perceive` compiles without it (numba prunes the
         # branch on a None argument): the flood fill of finite-range groups, the per-AUV views
         self._comm = None if cfg.comm_range is None else self.comm_range
         self._views = explored.kernel_data if explored.n_views else None
+        self._limits = self.limits.kernel_data  # a `LimitsData`, or None: no limit is on, none of their code compiled
         self._delayed = self.limits.kernel_data if delay_steps(cfg) > 0 else None  # the delay ring of shared info
         self._seen = explored.coarse_views()  # (n_views or 1, map cells): the coarse map each AUV's observation shows
 
@@ -119,7 +119,8 @@ class Perception:
         plan = _NO_PLAN
         if targets is not None and not targets.draws_next():
             targets.planned = plan = np.empty((self.cfg.n_targets, 2))
-        counts = _perceive(self.kernel_data, self._comm, self._views, self._seen, self._delayed, world.pos, world.vel,
+        counts = _perceive(self.kernel_data, self._comm, self._views, self._seen, self._limits, self._delayed,
+                           world.pos, world.vel,
                            world.moving, world.obstacle_circles(), world.time, world.time / self.layout.time_limit,
                            capture, obs, plan if targets is not None else None)
         self.observations = self.layout.pad(obs) if self.layout.padded else obs
@@ -128,12 +129,14 @@ class Perception:
 
 
 @njit
-def _perceive(p, comm_range, views, seen, delayed, pos, vel, moving, circles, time, time_frac, capture, obs, plan):
+def _perceive(p, comm_range, views, seen, limits, delayed, pos, vel, moving, circles, time, time_frac, capture, obs,
+              plan):
     """`Perception.run` with `p` its `PerceptionData`; `plan` (T, 2) gets the built-in targets'
     next demands (an empty `plan`: none planned; None: no built-in targets). `comm_range` None: one
     group (an infinite range); `views` (`p.explored` or None): the per-AUV views are kept; `seen`:
-    the coarse map rows the observations show (`ExploredMap.coarse_views`); `delayed` (`p.limits` or None):
-    a `share_delay` is on, so this step's states go into its ring."""
+    the coarse map rows the observations show (`ExploredMap.coarse_views`); `limits` (`LimitsData`, or None
+    when every sensor limit is off); `delayed` (`limits` or None): a `share_delay` is on, so this step's
+    states go into its ring."""
     n_auvs, rays, rel, d2, groups, previous = p.n_auvs, p.rays, p.rel, p.d2, p.groups, p.previous_groups
     hold, new_found, caught, explored = p.hold, p.new_found, p.caught, p.explored
     auv_pos, target_pos, working, free_targets = pos[:n_auvs], pos[n_auvs:], moving[:n_auvs], moving[n_auvs:]
@@ -153,7 +156,7 @@ def _perceive(p, comm_range, views, seen, delayed, pos, vel, moving, circles, ti
     n_targets = new_found.shape[0]
     for j in range(n_targets):
         new_found[j] = False
-    sense_targets(d2, working, target_pos, vel[n_auvs:], time, groups, p.knowledge, new_found, p.limits)
+    sense_targets(d2, working, target_pos, vel[n_auvs:], time, groups, p.knowledge, new_found, limits)
     if capture:
         n_caught = _capture(d2, working, free_targets, target_pos, auv_pos, p.capture_radius2, p.capture_count,
                             p.capture_hold_steps, hold, caught)
@@ -162,7 +165,7 @@ def _perceive(p, comm_range, views, seen, delayed, pos, vel, moving, circles, ti
             hold[j], caught[j] = 0, False
         n_caught = 0
     fill_pursuers(obs, p.fill, auv_pos, vel[:n_auvs], working, rays, p.knowledge, free_targets, caught, seen,
-                  groups, time, time_frac, p.limits)
+                  groups, time, time_frac, limits)
     if delayed is not None:
         remember(delayed, auv_pos, vel[:n_auvs], working, p.knowledge)
     if plan is not None and plan.shape[0]:

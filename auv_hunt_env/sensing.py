@@ -14,7 +14,6 @@ from numba.experimental import structref
 from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
 from .jit import inline, njit
-from .limits import SensorLimits
 from .structs import KernelData, constructor, define
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
@@ -216,10 +215,7 @@ class TeamKnowledge:
                time: float, groups: np.ndarray, limits=None) -> np.ndarray:
         """Sense targets within range of working AUVs, given squared target-AUV
         distances `d2` (T, A), then share within the communication `groups`
-        (A,); returns the newly found mask. `limits`: a `limits.LimitsData` (default none)."""
-        if limits is None:
-            n_auvs, n_targets = self.known.shape
-            limits = SensorLimits(HuntConfig(n_auvs=n_auvs, n_targets=n_targets, capture_count=1)).kernel_data
+        (A,); returns the newly found mask. `limits`: a `limits.LimitsData` (default None: no limits)."""
         new = np.zeros(len(self.found), bool)
         sense_targets(d2, working, target_pos, target_vel, time, groups, self.kernel_data, new, limits)
         return new
@@ -229,28 +225,30 @@ class TeamKnowledge:
 def sense_targets(d2, working, target_pos, target_vel, time, groups, knowledge, new, limits):
     """`TeamKnowledge.update` in place (`knowledge`: its `KnowledgeData`): each AUV's own sightings,
     then every member of a group takes the group's latest information of each target. `limits`
-    (`limits.LimitsData`): detections, position noise, and sharing what the members knew `delay`
-    steps ago."""
+    (`limits.LimitsData`, or None when every limit is off: that code is then not compiled): detections,
+    position noise, and sharing what the members knew `delay` steps ago."""
     range2, found, sensed, known = knowledge.range2, knowledge.found, knowledge.sensed, knowledge.known
     pos, vel, seen_at = knowledge.pos, knowledge.vel, knowledge.seen_at
     n_targets, n_auvs = d2.shape
-    detect, noise, noisy = limits.detect, limits.target_noise, limits.noisy
     for j in range(n_targets):
         sensed[j] = False
         for i in range(n_auvs):
-            if working[i] and d2[j, i] <= range2 and detect[j, i]:
-                sensed[j] = True
-                known[i, j] = True
-                pos[i, j, 0], pos[i, j, 1] = target_pos[j, 0], target_pos[j, 1]
-                if noisy:
-                    pos[i, j, 0] += noise[i, j, 0]
-                    pos[i, j, 1] += noise[i, j, 1]
-                vel[i, j, 0], vel[i, j, 1] = target_vel[j, 0], target_vel[j, 1]
-                seen_at[i, j] = time
+            if not (working[i] and d2[j, i] <= range2):
+                continue
+            if limits is not None and not limits.detect[j, i]:
+                continue
+            sensed[j] = True
+            known[i, j] = True
+            pos[i, j, 0], pos[i, j, 1] = target_pos[j, 0], target_pos[j, 1]
+            if limits is not None and limits.noisy:
+                pos[i, j, 0] += limits.target_noise[i, j, 0]
+                pos[i, j, 1] += limits.target_noise[i, j, 1]
+            vel[i, j, 0], vel[i, j, 1] = target_vel[j, 0], target_vel[j, 1]
+            seen_at[i, j] = time
         if sensed[j]:
             new[j] = not found[j]
             found[j] = True
-        if limits.delay > 0 and limits.filled[0]:
+        if limits is not None and limits.delay > 0 and limits.filled[0]:
             _share_delayed(j, groups, known, pos, vel, seen_at, limits)
             continue
         for i in range(n_auvs):
