@@ -1,19 +1,30 @@
-"""How the env's numba kernels are compiled, and what keeps their first compile short.
+"""How the numba kernels (the env's and the baselines') are compiled, and what keeps their first compile short.
 
 Compiled code is cached in `__pycache__` (`cache=True`), so only the first run on a machine compiles;
-that run pays for every kernel, every signature and every numba library function the kernels use.
-So, in the kernels:
+that run pays for every kernel, every signature and every numba library function the kernels use
+(0.1-0.6 s of CPU each), so:
 
+- one set of compile flags for every kernel of both packages: numba compiles a library function (`min`,
+  `np.empty`, ...) once per argument types *and caller flags*, so kernels whose flags differed compiled it
+  twice. Every kernel uses NumPy's error model (a float division by zero gives inf / nan instead of raising;
+  no kernel divides by zero, and the check is code to compile);
 - a code path a config does not take is not compiled: a `None` argument prunes the branch behind
-  `if x is not None` at compile time (e.g. `perception._perceive` without a finite `comm_range`);
+  `if x is not None` at compile time (e.g. `perception._perceive` without a finite `comm_range`, the
+  sensor limits when they are all off);
+- few library signatures: arrays are allocated as `np.empty(shape)` (float64), `np.empty(shape, np.int64)`,
+  `np.empty(shape, np.bool_)` or `np.zeros(...)` in the same forms (each dtype spelling and each shape
+  type is a signature of its own); no `np.full`, `np.arange`, `a.sum()`, `int(math.floor(x))` (a loop or
+  `math.floor` alone does it);
 - no array slice assignment from an array (`a[i:j] = b`: numba compiles an error formatter for it),
   no `np.sort` (`rules.sort_prefix` is the insertion sort numba runs on short arrays), no boolean
-  indexing or array expressions (`np.flatnonzero(a & b)`, `a[mask]`): plain loops;
+  indexing or array expressions (`np.flatnonzero(a & b)`, `a[mask]`, `1.0 - w / c`): plain loops;
 - no literal `0` as the argument of another kernel (`n = 0; ...; f(a, n)` compiles `f` for
   `Literal[int](0)` and again for `int64`): start such counters as `np.int64(0)`;
 - no C-callable wrapper (`no_cfunc_wrapper`): nothing takes a kernel's address; and a function only
   kernels call is a `helper`: no Python wrapper (its unboxing code is a good part of a small kernel's
-  compile) and no cache entry of its own (its callers' cache entries hold its code).
+  compile) and no cache entry of its own (its callers' cache entries hold its code);
+- structref bundles are filled by one intrinsic (`structs.constructor`), not by numba's per-type
+  constructor function.
 """
 
 from __future__ import annotations
@@ -24,10 +35,12 @@ import numba
 
 __all__ = ["njit", "helper", "inline"]
 
-njit = functools.partial(numba.njit, cache=True, nogil=True, no_cfunc_wrapper=True)
-"""A kernel: cached, without the GIL, without a C-callable wrapper."""
+_FLAGS = dict(nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 
-helper = functools.partial(numba.njit, nogil=True, no_cfunc_wrapper=True, no_cpython_wrapper=True)
+njit = functools.partial(numba.njit, cache=True, **_FLAGS)
+"""A kernel: cached, without the GIL, NumPy's error model, without a C-callable wrapper."""
+
+helper = functools.partial(numba.njit, no_cpython_wrapper=True, **_FLAGS)
 """A function only kernels call (not callable from Python)."""
 
 inline = functools.partial(njit, inline="always")

@@ -20,11 +20,11 @@ import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-import numba
 import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
+from auv_hunt_env.jit import helper, inline, njit
 from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions", "check_params", "validate_ranges",
@@ -33,15 +33,9 @@ __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions"
 DISCRETE_ACTIONS = DISCRETE_HEADINGS  # Discrete(9) of the env: 8 headings 45 deg apart CCW from +x, then stop
 
 
-# Every baselines kernel: cached, with NumPy's error model (a division by zero gives inf / nan as in the
-# array code, not an exception), without a C-callable wrapper (nothing takes a kernel's address; it would
-# only add to the first compile). See `baselines.scripted` for the kernels' bit-for-bit contract, and
-# `auv_hunt_env.jit` for what keeps the first compile short.
-njit = functools.partial(numba.njit, cache=True, error_model="numpy", no_cfunc_wrapper=True)
-# A kernel only other kernels call: no Python wrapper and no cache entry of its own (its callers' entries hold
-# its code); and a small one, compiled inside each caller.
-helper = functools.partial(numba.njit, error_model="numpy", no_cfunc_wrapper=True, no_cpython_wrapper=True)
-inline = functools.partial(njit, inline="always")
+# The baselines kernels use the env's decorators (`auv_hunt_env.jit`: cached, NumPy's error model, the same
+# compile flags, so the numba library functions both packages call compile once per process). See
+# `baselines.scripted` for the kernels' bit-for-bit contract.
 
 
 @runtime_checkable

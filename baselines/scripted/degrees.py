@@ -105,7 +105,7 @@ def _heading_sectors(angle, n_sectors):
     out = np.empty(len(angle), np.int64)
     for i in range(len(angle)):
         a = angle[i] % (2 * math.pi)
-        out[i] = int(math.floor(a / (2 * math.pi / n_sectors) + 1e-9)) % n_sectors
+        out[i] = math.floor(a / (2 * math.pi / n_sectors) + 1e-9) % n_sectors  # numba's floor is an int
     return out
 
 
@@ -145,8 +145,8 @@ def _district_of(pos, area, k):
     side = area / k
     out = np.empty(len(pos), np.int64)
     for i in range(len(pos)):
-        ix = min(max(int(math.floor(pos[i, 0] / side)), 0), k - 1)
-        iy = min(max(int(math.floor(pos[i, 1] / side)), 0), k - 1)
+        ix = min(max(math.floor(pos[i, 0] / side), 0), k - 1)  # numba's floor is an int
+        iy = min(max(math.floor(pos[i, 1] / side), 0), k - 1)
         out[i] = iy * k + ix
     return out
 
@@ -168,15 +168,18 @@ def district_unexplored(explored: np.ndarray, n_districts: int = 4) -> np.ndarra
 def _district_unexplored(explored, k, n_districts):
     """`district_unexplored` with `k` districts a side."""
     m = explored.shape[0]
-    w = np.zeros(n_districts)
-    c = np.zeros(n_districts)
+    w, c = np.empty(n_districts), np.empty(n_districts)
+    for d in range(n_districts):
+        w[d] = c[d] = 0.0
     for iy in range(m):
         by = min((iy * k) // m, k - 1)
         for ix in range(m):
             d = by * k + min((ix * k) // m, k - 1)
             w[d] += explored[iy, ix]
             c[d] += 1.0
-    return 1.0 - w / c
+    for d in range(n_districts):
+        w[d] = 1.0 - w[d] / c[d]
+    return w
 
 
 # descent of U = w_D / H_D + w_H / H_H + w_DD / H_DD (per unit weight) ----------------------------
@@ -224,7 +227,9 @@ def _homodromous_descent(pos, vel, sectors, n_sectors, min_speed):
     moving = np.zeros(m, np.bool_)
     for i in range(m):
         moving[i] = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]) > min_speed
-    n = moving.sum()
+    n = 0
+    for i in range(m):
+        n += moving[i]
     if n < 2:
         return out
     pairs = n * (n - 1) // 2
@@ -289,7 +294,9 @@ def _district_descent(pos, area, unexplored, k, n_districts, scale):
         return out
     side = area / k
     dist = _district_of(pos, area, k)
-    counts = np.zeros(n_districts, np.int64)
+    counts = np.empty(n_districts, np.int64)
+    for d in range(n_districts):
+        counts[d] = 0
     for i in range(m):
         counts[dist[i]] += 1
     occupied = 0
@@ -343,7 +350,7 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
     n = 0
     for i in range(m):
         n += moving[i]
-    moved = np.empty(n, sectors.dtype)  # sectors[moving], without compiling boolean indexing
+    moved = np.empty(n, np.int64)  # sectors[moving], without compiling boolean indexing
     q = 0
     for i in range(m):
         if moving[i]:

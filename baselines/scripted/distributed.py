@@ -194,11 +194,13 @@ def comm_components(batch, present, n_auvs, o_mates):
     teammate rows show (nonzero) plus itself. Observer i hears j when its row of j says working; groups
     are the connected components of "i hears j or j hears i" among the present AUVs."""
     P = len(present)
-    row_of = np.full(n_auvs, -1)
+    row_of, parent = np.empty(n_auvs, np.int64), np.empty(P, np.int64)
+    for j in range(n_auvs):
+        row_of[j] = -1
     for r in range(P):
         row_of[present[r]] = r
-    parent = np.arange(P)
-    shows = np.zeros((P, n_auvs), np.bool_)
+        parent[r] = r
+    shows = np.empty((P, n_auvs), np.bool_)  # every entry is set below
     for r in range(P):
         i = present[r]
         shows[r, i] = True
