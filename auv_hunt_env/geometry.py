@@ -16,7 +16,7 @@ from numba.core import types
 from numba.experimental import structref
 
 from .jit import njit
-from .structs import KernelData, constructor, define
+from .structs import KernelData, LazyBundle, constructor, define
 
 __all__ = ["PolygonSet", "Sonar", "SonarData", "covered", "nearest_surface", "near_circles", "ray_directions",
            "cast_rays"]
@@ -107,12 +107,12 @@ class SonarData(KernelData):
     FIELDS = ("dirs", "max_range", "size", "edges", "normals", "offsets", "starts", "ends", "centres", "radii")
 
 
-_sonar_data = constructor(SonarData, SonarDataType)
+make_sonar_data = constructor(SonarData, SonarDataType)
 
 
 @njit
 def _new_sonar_data(*fields):
-    return _sonar_data(fields)
+    return make_sonar_data(fields)
 
 
 define(SonarData, SonarDataType, _new_sonar_data)
@@ -129,9 +129,11 @@ class Sonar:
         self.size = float(size)
         self.polygons = polygons
         p = polygons
-        self.kernel_data = SonarData.build(dirs=self.dirs, max_range=self.max_range, size=self.size, edges=p.edges,
-                                           normals=p.normals, offsets=p.offsets, starts=p.starts, ends=p.ends,
-                                           centres=p.centres, radii=p.radii)
+        self.kernel_fields = SonarData.values(dirs=self.dirs, max_range=self.max_range, size=self.size, edges=p.edges,
+                                              normals=p.normals, offsets=p.offsets, starts=p.starts, ends=p.ends,
+                                              centres=p.centres, radii=p.radii)
+
+    kernel_data = LazyBundle(SonarData)
 
     def sweep(self, origins: np.ndarray, circles: np.ndarray) -> np.ndarray:
         """Distance along each ray to the first wall or obstacle, capped at the

@@ -44,12 +44,12 @@ class LimitsData(KernelData):
               "hist_pos", "hist_vel", "hist_working", "hist_known", "hist_kpos", "hist_kvel", "hist_seen")
 
 
-_limits_data = constructor(LimitsData, LimitsDataType)
+make_limits_data = constructor(LimitsData, LimitsDataType)
 
 
 @njit
 def _new_limits_data(*fields):
-    return _limits_data(fields)
+    return make_limits_data(fields)
 
 
 define(LimitsData, LimitsDataType, _new_limits_data)

@@ -44,12 +44,12 @@ class ObservationFill(KernelData):
               "low", "high")
 
 
-_observation_fill = constructor(ObservationFill, ObservationFillType)
+make_observation_fill = constructor(ObservationFill, ObservationFillType)
 
 
 @njit
 def _new_observation_fill(*fields):
-    return _observation_fill(fields)
+    return make_observation_fill(fields)
 
 
 define(ObservationFill, ObservationFillType, _new_observation_fill)
@@ -156,12 +156,16 @@ class ObservationLayout:
 
     def fill_data(self) -> ObservationFill:
         """What `fill_pursuers` reads of this (pursuers') layout: the scales and the parts' offsets."""
+        return ObservationFill.from_values(self.fill_fields())
+
+    def fill_fields(self) -> tuple:
+        """`fill_data`'s fields (`ObservationFill.values`)."""
         if self.padded:
             raise ValueError("a padded layout is filled through its `base` layout and `pad`")
         if self.team != "pursuers":
             raise ValueError("only the pursuers' observations are filled by a kernel")
         start = {name: s.start for name, (s, _) in self.parts.items()}
-        return ObservationFill.build(
+        return ObservationFill.values(
             inv_size=1.0 / self.size_m, inv_vs=1.0 / self.vel_scale, inv_range=1.0 / self.sonar_range,
             inv_tl=1.0 / self.time_limit, o_sonar=start["sonar"], o_targets=start["targets"],
             o_mates=start["teammates"], o_explored=start["explored"], o_time=start["time"], low=self.low,

@@ -18,15 +18,19 @@ from numba.core import types
 from numba.experimental import structref
 
 from .config import HuntConfig
-from .geometry import Sonar, cast_rays
+from .geometry import Sonar, SonarData, cast_rays, make_sonar_data
 from .jit import njit
 from .limits import SensorLimits, delay_steps, remember
-from .observation import ObservationLayout, fill_pursuers
+from .observation import ObservationFill, ObservationLayout, fill_pursuers, make_observation_fill
 from .rules import _capture
 from .sensing import (
     ExploredMap,
+    KnowledgeData,
+    MapData,
     TeamKnowledge,
     comm_groups,
+    make_knowledge_data,
+    make_map_data,
     mark_explored,
     mark_group_views,
     merge_views,
@@ -34,7 +38,7 @@ from .sensing import (
     sense_targets,
 )
 from .structs import KernelData, constructor, define
-from .targets import TargetBehaviour, idle_target_data, target_demands
+from .targets import TargetBehaviour, TargetData, idle_target_fields, make_target_data, target_demands
 
 __all__ = ["Perception", "PerceptionData"]
 
@@ -58,15 +62,25 @@ class PerceptionData(KernelData):
               "targets")
 
 
-_perception_data = constructor(PerceptionData, PerceptionDataType)
+make_perception_data = constructor(PerceptionData, PerceptionDataType)
 
 
 @njit
 def _new_perception_data(*fields):
-    return _perception_data(fields)
+    return make_perception_data(fields)
 
 
 define(PerceptionData, PerceptionDataType, _new_perception_data)
+_OWN = PerceptionData.FIELDS[:-5]  # Perception's own fields; then the five bundles of the modules it chains
+
+
+@njit
+def _new_bundles(own, sonar, knowledge, explored, fill, targets):
+    """The `PerceptionData` of the fields `own` and of the bundles made of the other five field tuples,
+    and those five: every bundle of an episode from one compiled constructor."""
+    s, k, m = make_sonar_data(sonar), make_knowledge_data(knowledge), make_map_data(explored)
+    f, t = make_observation_fill(fill), make_target_data(targets)
+    return make_perception_data(own + (s, k, m, f, t)), s, k, m, f, t
 
 
 class Perception:
@@ -95,13 +109,21 @@ class Perception:
         self.new_found, self.caught = np.zeros(t, bool), np.zeros(t, bool)
         self.observations = np.zeros((n, layout.size), np.float32)
         self._base_shape = (n, layout.base.size)  # the kernel fills the unpadded layout; `layout.pad` pads it
-        self.kernel_data = PerceptionData.build(
+        own = dict(
             n_auvs=n, comm_range=self.comm_range, capture_radius2=float(cfg.capture_radius ** 2),
             capture_count=int(cfg.capture_count), capture_hold_steps=int(cfg.capture_hold_steps), rays=self.rays,
             rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups, hold=self.hold,
-            new_found=self.new_found, caught=self.caught, sonar=sonar.kernel_data, knowledge=knowledge.kernel_data,
-            explored=explored.kernel_data, fill=layout.base.fill_data(),
-            targets=targets.kernel_data if targets is not None else idle_target_data())
+            new_found=self.new_found, caught=self.caught)
+        own = tuple(own[k] for k in _OWN)
+        fields = (sonar.kernel_fields, knowledge.kernel_fields, explored.kernel_fields, layout.base.fill_fields(),
+                  targets.kernel_fields if targets is not None else idle_target_fields())
+        p, *bundles = _new_bundles(own, *fields)
+        s, k, m, f, t = (cls.adopt(b, v) for cls, b, v in
+                         zip((SonarData, KnowledgeData, MapData, ObservationFill, TargetData), bundles, fields))
+        sonar.kernel_data, knowledge.kernel_data, explored.kernel_data = s, k, m
+        if targets is not None:
+            targets.kernel_data = t
+        self.kernel_data = PerceptionData.adopt(p, own + (s, k, m, f, t))
         # None: a code path this config does not take, so `_perceive` compiles without it (numba prunes the
         # branch on a None argument): the flood fill of finite-range groups, the per-AUV views
         self._comm = None if cfg.comm_range is None else self.comm_range

@@ -14,7 +14,7 @@ from numba.experimental import structref
 from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
 from .jit import inline, njit
-from .structs import KernelData, constructor, define
+from .structs import KernelData, LazyBundle, constructor, define
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
            "KnowledgeData", "sense_targets", "mark_explored", "merge_views", "mark_group_views"]
@@ -75,12 +75,12 @@ class MapData(KernelData):
               "explored", "coarse_explored", "coarse", "views", "view_counts", "view_coarse")
 
 
-_map_data = constructor(MapData, MapDataType)
+make_map_data = constructor(MapData, MapDataType)
 
 
 @njit
 def _new_map_data(*fields):
-    return _map_data(fields)
+    return make_map_data(fields)
 
 
 define(MapData, MapDataType, _new_map_data)
@@ -132,12 +132,14 @@ class ExploredMap:
         self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
         self.n_views = n_views
         self._view_coarse = np.repeat(self._coarse.reshape(1, -1), n_views, axis=0)
-        self.kernel_data = MapData.build(
+        self.kernel_fields = MapData.values(
             cell=self.cell, n=self.n, range2=self.range2, pad=self._pad, stride=self._stride, win=self._win,
             wx=self._wx, wy=self._wy, free=self._free_flat, coarse_of=self._coarse_of_cell,
             coarse_free=self._coarse_free, explored=self._flat, coarse_explored=self._coarse_explored,
             coarse=self._coarse.reshape(-1), views=np.zeros((n_views, len(self._flat)), bool),
             view_counts=np.zeros((n_views, m * m), np.int64), view_coarse=self._view_coarse)
+
+    kernel_data = LazyBundle(MapData)
 
     def mark(self, positions: np.ndarray) -> int:
         """Mark cells within range of `positions` (P, 2); returns how many free
@@ -181,12 +183,12 @@ class KnowledgeData(KernelData):
     FIELDS = ("range2", "found", "sensed", "known", "pos", "vel", "seen_at")
 
 
-_knowledge_data = constructor(KnowledgeData, KnowledgeDataType)
+make_knowledge_data = constructor(KnowledgeData, KnowledgeDataType)
 
 
 @njit
 def _new_knowledge_data(*fields):
-    return _knowledge_data(fields)
+    return make_knowledge_data(fields)
 
 
 define(KnowledgeData, KnowledgeDataType, _new_knowledge_data)
@@ -208,8 +210,10 @@ class TeamKnowledge:
         self.pos = np.zeros((n_auvs, n_targets, 2))
         self.vel = np.zeros((n_auvs, n_targets, 2))
         self.seen_at = np.zeros((n_auvs, n_targets))
-        self.kernel_data = KnowledgeData.build(range2=self.range2, found=self.found, sensed=self.sensed,
-                                               known=self.known, pos=self.pos, vel=self.vel, seen_at=self.seen_at)
+        self.kernel_fields = KnowledgeData.values(range2=self.range2, found=self.found, sensed=self.sensed,
+                                                  known=self.known, pos=self.pos, vel=self.vel, seen_at=self.seen_at)
+
+    kernel_data = LazyBundle(KnowledgeData)
 
     def update(self, d2: np.ndarray, working: np.ndarray, target_pos: np.ndarray, target_vel: np.ndarray,
                time: float, groups: np.ndarray, limits=None) -> np.ndarray:

@@ -11,16 +11,20 @@ was the only contract. Each module defines its bundle next to the kernels that r
     class SonarData(KernelData):
         FIELDS = ("dirs", "max_range", ...)
 
-    _sonar_data = constructor(SonarData, SonarDataType)
+    make_sonar_data = constructor(SonarData, SonarDataType)
 
     @njit  # auv_hunt_env.jit.njit
     def _new_sonar_data(*fields):
-        return _sonar_data(fields)
+        return make_sonar_data(fields)
 
     define(SonarData, SonarDataType, _new_sonar_data)
 
 `SonarData.build(dirs=..., max_range=..., ...)` makes one: every field named, none missing. Arrays
-are shared, not copied, so kernels update the owner's arrays in place. Bundles nest: a field may hold
+are shared, not copied, so kernels update the owner's arrays in place. An object whose kernels read a
+bundle keeps its validated fields (`kernel_fields = SonarData.values(...)`) and a `LazyBundle` as its
+`kernel_data`: built on first use, unless a caller that builds several bundles in one compiled call
+hands it in (`perception.Perception` makes its six in one, so the first run compiles one constructor,
+not six). Bundles nest: a field may hold
 another bundle (`perception.PerceptionData` holds the others), and the Python-to-kernel call pays for
 one bundle however deep. The constructor is a cached njit function, so a bundle loads from numba's
 cache like the kernels (a `jitclass` does not). It fills the bundle through `constructor`'s intrinsic,
@@ -39,7 +43,7 @@ from numba.core.extending import intrinsic
 from numba.experimental import structref
 from numba.experimental.jitclass.base import imp_dtor
 
-__all__ = ["KernelData", "define", "constructor"]
+__all__ = ["KernelData", "LazyBundle", "define", "constructor"]
 
 
 class KernelData(structref.StructRefProxy):
@@ -49,15 +53,28 @@ class KernelData(structref.StructRefProxy):
     _new: ClassVar[Callable[..., KernelData]]
 
     @classmethod
-    def build(cls, **fields: Any) -> KernelData:
-        """A bundle holding `fields` (exactly the names of `FIELDS`)."""
+    def values(cls, **fields: Any) -> tuple:
+        """`fields` (exactly the names of `FIELDS`) as the tuple the constructors take."""
         if fields.keys() != set(cls.FIELDS):
             missing, extra = set(cls.FIELDS) - fields.keys(), fields.keys() - set(cls.FIELDS)
-            raise TypeError(f"{cls.__name__}.build: missing fields {sorted(missing)}, unknown {sorted(extra)}")
-        values = tuple(fields[k] for k in cls.FIELDS)
-        out = cls._new(*values)
-        out._fields = values  # for copies and pickles
-        return out
+            raise TypeError(f"{cls.__name__}: missing fields {sorted(missing)}, unknown {sorted(extra)}")
+        return tuple(fields[k] for k in cls.FIELDS)
+
+    @classmethod
+    def build(cls, **fields: Any) -> KernelData:
+        """A bundle holding `fields` (exactly the names of `FIELDS`)."""
+        return cls.from_values(cls.values(**fields))
+
+    @classmethod
+    def from_values(cls, values: tuple) -> KernelData:
+        """A bundle of `values` (a `values(...)` tuple), by its own cached constructor."""
+        return cls.adopt(cls._new(*values), values)
+
+    @classmethod
+    def adopt(cls, bundle: KernelData, values: tuple) -> KernelData:
+        """`bundle`, made of `values` in a kernel, with its fields remembered (for copies and pickles)."""
+        bundle._fields = values
+        return bundle
 
     def __reduce__(self):
         return _rebuild, (type(self), dict(zip(self.FIELDS, self._fields)))
@@ -65,6 +82,25 @@ class KernelData(structref.StructRefProxy):
 
 def _rebuild(cls: type[KernelData], fields: dict[str, Any]) -> KernelData:
     return cls.build(**fields)
+
+
+class LazyBundle:
+    """Descriptor for an owner's `kernel_data`: the `cls` bundle of the owner's `kernel_fields`, built on
+    first read, or assigned by a caller that built it (with others) in one compiled call."""
+
+    def __init__(self, cls: type[KernelData]):
+        self.cls = cls
+
+    def __get__(self, owner: Any, owner_type: type | None = None) -> Any:
+        if owner is None:
+            return self
+        bundle = owner.__dict__.get("_kernel_data")
+        if bundle is None:
+            bundle = owner.__dict__["_kernel_data"] = self.cls.from_values(owner.kernel_fields)
+        return bundle
+
+    def __set__(self, owner: Any, bundle: KernelData) -> None:
+        owner.__dict__["_kernel_data"] = bundle
 
 
 def define(cls: type[KernelData], typeclass: type[types.StructRef], new: Callable[..., KernelData]) -> None:

@@ -11,9 +11,9 @@ from numba.experimental import structref
 from .config import HuntConfig
 from .jit import helper, inline, njit
 from .rules import sort_prefix
-from .structs import KernelData, constructor, define
+from .structs import KernelData, LazyBundle, constructor, define
 
-__all__ = ["TargetBehaviour", "TargetData", "widest_gap_bisector", "target_demands", "idle_target_data"]
+__all__ = ["TargetBehaviour", "TargetData", "widest_gap_bisector", "target_demands", "idle_target_fields"]
 
 WANDER_PERIOD = 2.0  # s between random-walk draws
 TURN_DEG = 30.0
@@ -54,12 +54,12 @@ class TargetData(KernelData):
     FIELDS = ("heading", "speed", "range2", "flee_speed", "wander_speed")
 
 
-_target_data = constructor(TargetData, TargetDataType)
+make_target_data = constructor(TargetData, TargetDataType)
 
 
 @njit
 def _new_target_data(*fields):
-    return _target_data(fields)
+    return make_target_data(fields)
 
 
 define(TargetData, TargetDataType, _new_target_data)
@@ -80,9 +80,11 @@ class TargetBehaviour:
         self.heading, self.speed = np.zeros(cfg.n_targets), np.zeros(cfg.n_targets)  # set by reset
         self.step_count = 0
         self.planned: np.ndarray | None = None
-        self.kernel_data = TargetData.build(heading=self.heading, speed=self.speed, range2=float(self.range2),
-                                            flee_speed=float(cfg.target_speed),
-                                            wander_speed=float(cfg.target_wander_speed))
+        self.kernel_fields = TargetData.values(heading=self.heading, speed=self.speed, range2=float(self.range2),
+                                               flee_speed=float(cfg.target_speed),
+                                               wander_speed=float(cfg.target_wander_speed))
+
+    kernel_data = LazyBundle(TargetData)
 
     def reset(self, rng: np.random.Generator) -> None:
         n = self.cfg.n_targets
@@ -113,9 +115,9 @@ class TargetBehaviour:
         return out
 
 
-def idle_target_data() -> TargetData:
-    """A `TargetData` for no built-in targets (learning targets): what `perception.Perception` binds then."""
-    return TargetData.build(heading=NO_DRAWS, speed=NO_DRAWS, range2=0.0, flee_speed=0.0, wander_speed=0.0)
+def idle_target_fields() -> tuple:
+    """`TargetData` fields for no built-in targets (learning targets): what `perception.Perception` binds then."""
+    return TargetData.values(heading=NO_DRAWS, speed=NO_DRAWS, range2=0.0, flee_speed=0.0, wander_speed=0.0)
 
 
 @inline
