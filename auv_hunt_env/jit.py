@@ -11,10 +11,11 @@ that run pays for every kernel, every signature and every numba library function
 - a code path a config does not take is not compiled: a `None` argument prunes the branch behind
   `if x is not None` at compile time (e.g. `perception._perceive` without a finite `comm_range`, the
   sensor limits when they are all off);
-- few library signatures: arrays are allocated as `np.empty(shape)` (float64), `np.empty(shape, np.int64)`,
-  `np.empty(shape, np.bool_)` or `np.zeros(...)` in the same forms (each dtype spelling and each shape
-  type is a signature of its own); no `np.full`, `np.arange`, `a.sum()`, `int(math.floor(x))` (a loop or
-  `math.floor` alone does it);
+- few library signatures: arrays are allocated as `np.empty(shape)` (float64), `np.empty(shape, np.int64)`
+  or `np.empty(shape, np.bool_)` (each dtype spelling and each shape type is a signature of its own), zeroed
+  ones by `zeros2(n)` ((n, 2) float64) and `falses(n)` below (`np.zeros` compiles itself, a second
+  `np.empty` and a fill per signature); no `np.full`, `np.arange`, `a.sum()`, `int(math.floor(x))` (a loop
+  or `math.floor` alone does it);
 - no array slice assignment from an array (`a[i:j] = b`: numba compiles an error formatter for it),
   no `np.sort` (`rules.sort_prefix` is the insertion sort numba runs on short arrays), no boolean
   indexing or array expressions (`np.flatnonzero(a & b)`, `a[mask]`, `1.0 - w / c`): plain loops;
@@ -32,8 +33,9 @@ from __future__ import annotations
 import functools
 
 import numba
+import numpy as np
 
-__all__ = ["njit", "helper", "inline"]
+__all__ = ["njit", "helper", "inline", "zeros2", "falses"]
 
 _FLAGS = dict(nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 
@@ -45,3 +47,21 @@ helper = functools.partial(numba.njit, no_cpython_wrapper=True, **_FLAGS)
 
 inline = functools.partial(njit, inline="always")
 """A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own."""
+
+
+@njit
+def zeros2(n):
+    """`np.zeros((n, 2))` in kernels (see the module docstring)."""
+    out = np.empty((n, 2))
+    for i in range(n):
+        out[i, 0] = out[i, 1] = 0.0
+    return out
+
+
+@njit
+def falses(n):
+    """`np.zeros(n, np.bool_)` in kernels (see the module docstring)."""
+    out = np.empty(n, np.bool_)
+    for i in range(n):
+        out[i] = False
+    return out

@@ -24,7 +24,7 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
-from auv_hunt_env.jit import helper, inline, njit
+from auv_hunt_env.jit import falses, helper, inline, njit, zeros2
 from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions", "check_params", "validate_ranges",
@@ -158,9 +158,9 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
     n_rays, n_targets, target columns, teammate columns, map cells (see `_columns`)."""
     o_pos, o_vel, o_son, o_tg, o_tm, o_ex, o_t, n_rays, n_t, w_tg, w_tm, m = cols
     P = len(present)
-    pos = np.zeros((n_auvs, 2))
-    vel = np.zeros((n_auvs, 2))
-    working = np.zeros(n_auvs, np.bool_)
+    pos = zeros2(n_auvs)
+    vel = zeros2(n_auvs)
+    working = falses(n_auvs)
     own = np.empty((P, 2))
     for r in range(P):
         own[r, 0] = (batch[r, o_pos] + 1.0) * half
@@ -188,7 +188,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
         working[i0] = batch[1, c] > 0.5
     else:
         working[i0] = True
-    is_present = np.zeros(n_auvs, np.bool_)
+    is_present = falses(n_auvs)
     for r in range(P):
         is_present[present[r]] = True
     for j in range(n_auvs):  # a missing auv_j is broken
@@ -199,7 +199,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
             sonar[r, q] = batch[r, o_son + q] * sonar_range
     found = np.empty(n_t, np.bool_)
     caught = np.empty(n_t, np.bool_)
-    t_pos = np.zeros((n_t, 2))
+    t_pos = zeros2(n_t)
     t_vel = np.empty((n_t, 2))
     t_age = np.empty(n_t)
     for j in range(n_t):
@@ -222,7 +222,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
 @njit
 def _to_unit_actions(vel, acting, speed):
     """(P, 2) demanded velocities / `speed`, norm clipped to 1, zero where not `acting`."""
-    out = np.zeros((len(vel), 2))
+    out = zeros2(len(vel))
     for r in range(len(vel)):
         if not acting[r]:
             continue

@@ -44,6 +44,8 @@ import math
 
 import numpy as np
 
+from auv_hunt_env.jit import falses, zeros2
+
 from ..protocol import mean, njit
 from .fields import f64, unit_xy
 
@@ -195,7 +197,7 @@ def dispersion_descent(pos: np.ndarray, delta: float, mu: float, sigma: float, h
 @njit
 def _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, scale):
     m = len(pos)
-    out = np.zeros((m, 2))
+    out = zeros2(m)
     if m < 2 or not delta < mu or h_d < FLOOR:
         return out
     # 1/H = exp((delta - mu)^2 / (2 sigma^2)); d(1/H)/d delta = (delta - mu) / (sigma^2 H);
@@ -223,8 +225,8 @@ def homodromous_descent(pos: np.ndarray, vel: np.ndarray, sectors: np.ndarray | 
 @njit
 def _homodromous_descent(pos, vel, sectors, n_sectors, min_speed):
     m = len(pos)
-    out = np.zeros((m, 2))
-    moving = np.zeros(m, np.bool_)
+    out = zeros2(m)
+    moving = falses(m)
     for i in range(m):
         moving[i] = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]) > min_speed
     n = 0
@@ -289,7 +291,7 @@ def district_descent(pos: np.ndarray, area: float, unexplored: np.ndarray, n_dis
 @njit
 def _district_descent(pos, area, unexplored, k, n_districts, scale):
     m = len(pos)
-    out = np.zeros((m, 2))
+    out = zeros2(m)
     if m < 2:
         return out
     side = area / k
@@ -358,7 +360,7 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
             q += 1
     h_h = _sector_sum(moved, SECTORS) / (n * (n - 1) // 2) / (SECTORS // 2) if n >= 2 else 1.0
     dist = _district_of(pos, area, k)
-    seen = np.zeros(n_districts, np.bool_)
+    seen = falses(n_districts)
     n_occ = 0
     for i in range(m):
         if not seen[dist[i]]:
@@ -372,7 +374,9 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
     for i in range(m):  # element copies: an array slice assignment would compile numba's error formatter
         for c in range(2):
             out[0, i, c], out[1, i, c], out[2, i, c] = p0[i, c], p1[i, c], p2[i, c]
-    sums = np.zeros(4)
+    sums = np.empty(4)
+    for d in range(4):
+        sums[d] = 0.0
     for d in range(3):
         for i in range(m):
             out[d, i, 0] *= coef[d]

@@ -15,6 +15,8 @@ import math
 
 import numpy as np
 
+from auv_hunt_env.jit import zeros2
+
 from ..protocol import inline, njit
 
 __all__ = ["f64", "unit", "unit_xy", "clip_norm", "sonar_repulsion", "agent_repulsion", "safety_filter",
@@ -111,7 +113,7 @@ def agent_repulsion(pos: np.ndarray, others: np.ndarray, reach: float, body: flo
 def _agent_repulsion(pos, others, reach, body, vmax):
     """`agent_repulsion` of float64 (P, 2) `pos` and (Q, 2) `others`."""
     P, Q = len(pos), len(others)
-    out = np.zeros((P, 2))
+    out = zeros2(P)
     span = max(reach - body, 1e-6)
     for r in range(P):
         s0 = s1 = 0.0

@@ -19,6 +19,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from auv_hunt_env.jit import zeros2
+
 from ..protocol import TeamView, helper, njit
 from .ring import RingMixin, RingParams
 from .team import FieldParams, ScriptedTeam
@@ -144,7 +146,7 @@ def _swarm(offsets, pos, goal, points, valid, body, radius, rand, coef):
         for i in range(N):
             x[a, i, 0], x[a, i, 1] = pos[a, 0] + offsets[a, i, 0], pos[a, 1] + offsets[a, i, 1]
         x[a, 0, 0], x[a, 0, 1] = _project(goal[a, 0], goal[a, 1], pos[a, 0], pos[a, 1], radius)
-    v = np.zeros((N, 2))
+    v = zeros2(N)
     pbest = np.empty((N, 2))
     pf = np.empty(N)
     for a in range(A):

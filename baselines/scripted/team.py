@@ -17,6 +17,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
+from auv_hunt_env.jit import falses, zeros2
 from auv_hunt_env.sensing import ray_directions
 
 from ..protocol import TeamView, check_params, decode_team, njit, to_actions, validate_ranges
@@ -294,7 +295,7 @@ def _explore_assign(goal, need, pos, centres, cand, banned_until, time, exclusiv
                 if math.isfinite(d[i, best]):
                     goal[i] = best
         return goal
-    taken = np.zeros(C, np.bool_)
+    taken = falses(C)
     for i in range(A):
         if goal[i] >= 0:
             taken[goal[i]] = True
@@ -324,7 +325,7 @@ def _explore_assign(goal, need, pos, centres, cand, banned_until, time, exclusiv
 @njit
 def _pull_toward(goal, pos, mag):
     """(A, 2) `mag` times the unit vector from `pos` toward `goal` (A, 2); zero where the goal is not finite."""
-    out = np.zeros((len(pos), 2))
+    out = zeros2(len(pos))
     for i in range(len(pos)):
         u0, u1 = unit_xy(goal[i, 0] - pos[i, 0], goal[i, 1] - pos[i, 1])
         if math.isfinite(goal[i, 0]):
@@ -338,7 +339,7 @@ def _pull_toward(goal, pos, mag):
 def _stuck(goal, pos, oldest, eligible, min_move, far):
     """(A,) bool: `eligible` AUVs that moved less than `min_move` since `oldest` (A, 2) while farther than
     `far` from their `goal` (A, 2) (NaN: no goal, not stuck)."""
-    out = np.zeros(len(pos), np.bool_)
+    out = falses(len(pos))
     for i in range(len(pos)):
         if eligible[i]:
             moved = math.sqrt((pos[i, 0] - oldest[i, 0]) ** 2 + (pos[i, 1] - oldest[i, 1]) ** 2)
