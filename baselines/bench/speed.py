@@ -2,7 +2,7 @@
 compile time and the env-only install size.
 
     python scripts/bench_env.py [--steps 4000] [--runs 5] [--scenario comparison] [--cold env|ipf|both|none]
-                                [--aec-seconds 2] [--install-size]
+                                [--cold-kernels] [--aec-seconds 2] [--install-size]
 
 Prints the median over `--runs` interleaved runs of:
 - env: `auv_hunt_env.parallel_env(scenario)` stepped with random actions;
@@ -19,7 +19,8 @@ Then, once:
 - cold start (`--cold`): a new process with an empty numba cache (`NUMBA_CACHE_DIR` in a temporary
   folder, as on the first run after installing) that imports auv_hunt_env, makes the default env, resets
   it and takes 100 random steps ("env"), and/or plays a first IPF episode of 400 steps on `one_target`
-  ("ipf"); beside it the same process again with the cache it filled (later runs);
+  ("ipf"); wall and CPU seconds, beside it the same process again with the cache it filled (later runs);
+  with `--cold-kernels`, where that compile goes per kernel (`baselines.bench.compile_profile`);
 - the env-only install size (`pip install auv-hunt-env`, no extras): measured with `--install-size` in a
   throwaway venv (written to docs/results/install_size.json), else the figure last written there.
 """
@@ -30,6 +31,7 @@ import argparse
 import importlib
 import json
 import os
+import resource
 import statistics
 import subprocess
 import sys
@@ -179,25 +181,37 @@ policy.reset(seed=0)
 while env.agents:
     obs, *_ = env.step(policy.act(obs))
 """,
+    "ipf_comparison": """
+import auv_hunt_env, baselines
+env = auv_hunt_env.parallel_env("comparison")
+policy = baselines.make("ipf", config=env.config)
+obs, _ = env.reset(seed=0)
+policy.reset(seed=0)
+while env.agents:
+    obs, *_ = env.step(policy.act(obs))
+""",
 }
 COLD_TEXT = {"env": "import, parallel_env(), reset(), 100 random steps",
-             "ipf": "first IPF episode, one_target, 400 steps"}
+             "ipf": "first IPF episode, one_target, 400 steps",
+             "ipf_comparison": "first IPF episode, comparison, seed 0"}
 ROOT = Path(__file__).resolve().parents[2]  # the checkout (docs/results/, the cold-start PYTHONPATH)
 INSTALL_SIZE = ROOT / "docs" / "results" / "install_size.json"
 
 
-def cold_start(workload: str) -> tuple[float, float]:
-    """Wall seconds of `COLD[workload]` in a new process with an empty numba cache, then again with the
-    cache that run filled."""
+def cold_start(workload: str) -> tuple[float, float, float, float]:
+    """Wall and CPU seconds of `COLD[workload]` in a new process with an empty numba cache, then again
+    with the cache that run filled: (cold wall, warm wall, cold CPU, warm CPU)."""
     with tempfile.TemporaryDirectory(prefix="numba-cold-") as cache:
         env = {**os.environ, "NUMBA_CACHE_DIR": cache,
                "PYTHONPATH": os.pathsep.join(filter(None, [str(ROOT), os.environ.get("PYTHONPATH")]))}
-        times = []
+        wall, cpu = [], []
         for _ in range(2):
-            t = time.perf_counter()
+            r0, t = resource.getrusage(resource.RUSAGE_CHILDREN), time.perf_counter()
             subprocess.run([sys.executable, "-c", COLD[workload]], env=env, check=True, cwd=ROOT)
-            times.append(time.perf_counter() - t)
-    return times[0], times[1]
+            wall.append(time.perf_counter() - t)
+            r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
+            cpu.append(r1.ru_utime - r0.ru_utime + r1.ru_stime - r0.ru_stime)
+    return wall[0], wall[1], cpu[0], cpu[1]
 
 
 def _tree_mb(path: Path) -> float:
@@ -251,6 +265,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict[str, fl
     p.add_argument("--aec-seconds", type=float, default=2.0, help="seconds per AEC measurement (0: none)")
     p.add_argument("--cold", choices=["env", "ipf", "both", "none"], default="env",
                    help="cold start to time in a fresh process with an empty numba cache (default env)")
+    p.add_argument("--cold-kernels", action="store_true",
+                   help="then where each cold start's compile goes, per kernel (baselines.bench.compile_profile)")
     p.add_argument("--install-size", action="store_true",
                    help="measure the env-only install in a throwaway venv (pip install of this checkout)")
     args = p.parse_args(argv)
@@ -293,10 +309,16 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict[str, fl
             line += f"; mpe2 {tag}.env() {med['mpe2_aec']:.0f}: {med['aec'] / med['mpe2_aec']:.1f}x (target >= 10)"
         print(line)
     for w in (["env", "ipf"] if args.cold == "both" else [] if args.cold == "none" else [args.cold]):
-        cold, warm = cold_start(w)
-        med[f"cold_{w}_s"], med[f"warm_{w}_s"] = cold, warm
-        print(f"cold start ({COLD_TEXT[w]}; new process, empty numba cache): {cold:.1f} s; "
-              f"with the cache it filled: {warm:.1f} s")
+        cold, warm, cold_cpu, warm_cpu = cold_start(w)
+        med[f"cold_{w}_s"], med[f"warm_{w}_s"], med[f"cold_{w}_cpu_s"] = cold, warm, cold_cpu
+        print(f"cold start ({COLD_TEXT[w]}; new process, empty numba cache): {cold:.1f} s ({cold_cpu:.1f} s of "
+              f"CPU; load average {os.getloadavg()[0]:.1f}); with the cache it filled: {warm:.1f} s "
+              f"({warm_cpu:.1f} s of CPU)")
+        if args.cold_kernels:
+            from .compile_profile import format_profile, run_profile
+
+            print(f"where the cold start's compile goes ({COLD_TEXT[w]}, CPU seconds):")
+            print(format_profile(run_profile(COLD[w]), top=25))
     if args.install_size:
         size = measure_install_size()
         print(f"env-only install (pip install ., no extras): {size['core_mb']:.0f} MB (site-packages "
