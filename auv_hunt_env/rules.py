@@ -45,7 +45,10 @@ def encircled(target: np.ndarray, hunters: np.ndarray, margin: float = 1e-9) -> 
     `target` is below 180 degrees minus `margin` radians (the target lies inside
     their hull)."""
     n = hunters.shape[0]
-    return _encircles(target[0], target[1], hunters, np.arange(n), n, np.empty(n), margin)
+    rows = np.empty(n, np.int64)  # np.arange(n), without compiling it
+    for k in range(n):
+        rows[k] = k
+    return _encircles(target[0], target[1], hunters, rows, n, np.empty(n), margin)
 
 
 def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=None) -> tuple[np.ndarray, np.ndarray]:

@@ -264,7 +264,9 @@ def _nearest_surface_point(point, area, points):
         d = math.sqrt((cx - x) ** 2 + (cy - y) ** 2)
         if d < best:
             best, bx, by = d, cx, cy
-    return best, np.array([(x - bx) / max(best, 1e-9), (y - by) / max(best, 1e-9)])
+    away = np.empty(2)  # not np.array([...]): a list and np.array to compile
+    away[0], away[1] = (x - bx) / max(best, 1e-9), (y - by) / max(best, 1e-9)
+    return best, away
 
 
 @njit
