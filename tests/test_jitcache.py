@@ -53,7 +53,8 @@ def test_a_second_run_compiles_nothing(tmp_path):
         "import warnings\nfrom numba.core import event\ncompiled = []\n"
         "class L(event.Listener):\n    def on_start(self, e): compiled.append(e.data['dispatcher'])\n"
         "    def on_end(self, e): pass\n"
-        "event.register('numba:compile', L())\nimport auv_hunt_env").replace('"one_target", max_cycles=5', "max_cycles=100")
+        "event.register('numba:compile', L())\nimport auv_hunt_env",
+    ).replace('"one_target", max_cycles=5', "max_cycles=100")
     env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "NUMBA_CACHE_DIR": str(tmp_path)}
     counts = []
     for _ in range(2):
