@@ -23,7 +23,11 @@ that run pays for every kernel, every signature and every numba library function
   `Literal[int](0)` and again for `int64`): start such counters as `np.int64(0)`;
 - no C-callable wrapper (`no_cfunc_wrapper`): nothing takes a kernel's address; and a function only
   kernels call is a `helper`: no Python wrapper (its unboxing code is a good part of a small kernel's
-  compile) and no cache entry of its own (its callers' cache entries hold its code);
+  compile) and no cache entry of its own (its callers' cache entries hold its code). A small function of
+  scalars called from several places (`targets._unit2`, `fields.unit_xy`, `rules.sort_prefix`) is a
+  `helper`, not `inline`: numba's inlining runs the untyped pipeline again at every call site, which cost
+  more than compiling it once; `inline` is left to functions of arrays and bundles called at one place
+  (`sensing.pair_offsets`, `sensing._window`), where a call would pass every array field;
 - structref bundles are filled by one intrinsic (`structs.constructor`), not by numba's per-type
   constructor function.
 """
@@ -46,7 +50,8 @@ helper = functools.partial(numba.njit, no_cpython_wrapper=True, **_FLAGS)
 """A function only kernels call (not callable from Python)."""
 
 inline = functools.partial(njit, inline="always")
-"""A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own."""
+"""A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own: for a
+function of arrays or bundles called at one place (see the module docstring)."""
 
 
 @njit

@@ -7,13 +7,13 @@ import math
 import numpy as np
 
 from .config import HuntConfig
-from .jit import helper, inline, njit
+from .jit import helper, njit
 
 __all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_team_terms", "pursuer_own_terms",
            "target_reward_terms"]
 
 
-@inline
+@helper
 def sort_prefix(a: np.ndarray, n: int) -> None:
     """Sort `a[:n]` in place, ascending, NaN last: the insertion sort numba's `np.sort` runs on arrays of
     fewer than 15 elements (the same order), without compiling its quicksort."""

@@ -9,7 +9,7 @@ from numba.core import types
 from numba.experimental import structref
 
 from .config import HuntConfig
-from .jit import helper, inline, njit
+from .jit import helper, njit
 from .rules import sort_prefix
 from .structs import KernelData, LazyBundle, constructor, define
 
@@ -120,7 +120,7 @@ def idle_target_fields() -> tuple:
     return TargetData.values(heading=NO_DRAWS, speed=NO_DRAWS, range2=0.0, flee_speed=0.0, wander_speed=0.0)
 
 
-@inline
+@helper
 def _unit2(x: float, y: float) -> tuple[float, float]:
     n = math.sqrt(x * x + y * y)
     return (x / n, y / n) if n > 1e-12 else (0.0, 0.0)

@@ -17,7 +17,7 @@ import numpy as np
 
 from auv_hunt_env.jit import zeros2
 
-from ..protocol import inline, njit
+from ..protocol import helper, njit
 
 __all__ = ["f64", "unit", "unit_xy", "clip_norm", "sonar_repulsion", "agent_repulsion", "safety_filter",
            "field_velocity"]
@@ -43,10 +43,10 @@ def unit(v: np.ndarray) -> np.ndarray:
     return np.where(n > 1e-12, v / np.maximum(n, 1e-12), 0.0)
 
 
-@inline
+@helper
 def unit_xy(x, y):
-    """`unit` of one 2-vector (x, y), in kernels. Kernels in degrees.py, ring.py and team.py inline it:
-    numba's cache does not see a change here from those files, so clear `__pycache__` after editing it."""
+    """`unit` of one 2-vector (x, y), in kernels. The cached kernels in degrees.py, ring.py and team.py hold its
+    code: numba's cache does not see a change here from those files, so clear `__pycache__` after editing it."""
     n = math.sqrt(x * x + y * y)
     if n > 1e-12:
         return x / n, y / n

@@ -8,7 +8,7 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig
 
-from ..protocol import inline, njit
+from ..protocol import helper, njit
 
 __all__ = ["ObstacleMemory"]
 
@@ -53,7 +53,7 @@ class ObstacleMemory:
 # kernels (the grid is flat, row-major: cell iy * n + ix) ------------------------------------------
 
 
-@inline
+@helper
 def _cell(x, y, cell, n):
     """Flat index of the grid cell of (x, y), clamped to the grid."""
     ix = min(max(math.floor(x / cell), 0), n - 1)  # math.floor gives an int in numba
