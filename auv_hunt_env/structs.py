@@ -24,13 +24,12 @@ are shared, not copied, so kernels update the owner's arrays in place. An object
 bundle keeps its validated fields (`kernel_fields = SonarData.values(...)`) and a `LazyBundle` as its
 `kernel_data`: built on first use, unless a caller that builds several bundles in one compiled call
 hands it in (`perception.Perception` makes its six in one, so the first run compiles one constructor,
-not six). Bundles nest: a field may hold
-another bundle (`perception.PerceptionData` holds the others), and the Python-to-kernel call pays for
-one bundle however deep. The constructor is a cached njit function, so a bundle loads from numba's
-cache like the kernels (a `jitclass` does not). It fills the bundle through `constructor`'s intrinsic,
-which writes every field in the caller's own code: numba's structref constructor would compile a function of
-its own for each bundle type (about a tenth of a second each on the first run). Copies and pickles rebuild
-the bundle from its fields.
+not six). Bundles nest: a field may hold another bundle (`perception.PerceptionData` holds the others),
+and the Python-to-kernel call pays for one bundle however deep. The constructor is a cached njit
+function, so a bundle loads from numba's cache like the kernels (a `jitclass` does not). It fills the
+bundle through `constructor`'s intrinsic, which writes every field in the caller's own code: numba's
+structref constructor would compile a function of its own for each bundle type (about a tenth of a
+second each on the first run). Copies and pickles rebuild the bundle from its fields.
 """
 
 from __future__ import annotations
