@@ -7,13 +7,13 @@ import math
 import numpy as np
 
 from .config import HuntConfig
-from .jit import helper, inline, njit
+from .jit import helper, njit
 
 __all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_team_terms", "pursuer_own_terms",
            "target_reward_terms"]
 
 
-@inline
+@helper
 def sort_prefix(a: np.ndarray, n: int) -> None:
     """Sort `a[:n]` in place, ascending, NaN last: the insertion sort numba's `np.sort` runs on arrays of
     fewer than 15 elements (the same order), without compiling its quicksort."""
@@ -45,7 +45,10 @@ def encircled(target: np.ndarray, hunters: np.ndarray, margin: float = 1e-9) -> 
     `target` is below 180 degrees minus `margin` radians (the target lies inside
     their hull)."""
     n = hunters.shape[0]
-    return _encircles(target[0], target[1], hunters, np.arange(n), n, np.empty(n), margin)
+    rows = np.empty(n, np.int64)  # np.arange(n), without compiling it
+    for k in range(n):
+        rows[k] = k
+    return _encircles(target[0], target[1], hunters, rows, n, np.empty(n), margin)
 
 
 def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=None) -> tuple[np.ndarray, np.ndarray]:

@@ -14,8 +14,7 @@ from numba.experimental import structref
 from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
 from .jit import inline, njit
-from .limits import SensorLimits
-from .structs import KernelData, define
+from .structs import KernelData, LazyBundle, constructor, define
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
            "KnowledgeData", "sense_targets", "mark_explored", "merge_views", "mark_group_views"]
@@ -76,9 +75,12 @@ class MapData(KernelData):
               "explored", "coarse_explored", "coarse", "views", "view_counts", "view_coarse")
 
 
+make_map_data = constructor(MapData, MapDataType)
+
+
 @njit
 def _new_map_data(*fields):
-    return MapData(*fields)
+    return make_map_data(fields)
 
 
 define(MapData, MapDataType, _new_map_data)
@@ -130,12 +132,14 @@ class ExploredMap:
         self._coarse = np.where(self._coarse_free > 0, 0.0, 1.0).astype(np.float32).reshape(m, m)
         self.n_views = n_views
         self._view_coarse = np.repeat(self._coarse.reshape(1, -1), n_views, axis=0)
-        self.kernel_data = MapData.build(
+        self.kernel_fields = MapData.values(
             cell=self.cell, n=self.n, range2=self.range2, pad=self._pad, stride=self._stride, win=self._win,
             wx=self._wx, wy=self._wy, free=self._free_flat, coarse_of=self._coarse_of_cell,
             coarse_free=self._coarse_free, explored=self._flat, coarse_explored=self._coarse_explored,
             coarse=self._coarse.reshape(-1), views=np.zeros((n_views, len(self._flat)), bool),
             view_counts=np.zeros((n_views, m * m), np.int64), view_coarse=self._view_coarse)
+
+    kernel_data = LazyBundle(MapData)
 
     def mark(self, positions: np.ndarray) -> int:
         """Mark cells within range of `positions` (P, 2); returns how many free
@@ -179,9 +183,12 @@ class KnowledgeData(KernelData):
     FIELDS = ("range2", "found", "sensed", "known", "pos", "vel", "seen_at")
 
 
+make_knowledge_data = constructor(KnowledgeData, KnowledgeDataType)
+
+
 @njit
 def _new_knowledge_data(*fields):
-    return KnowledgeData(*fields)
+    return make_knowledge_data(fields)
 
 
 define(KnowledgeData, KnowledgeDataType, _new_knowledge_data)
@@ -203,17 +210,16 @@ class TeamKnowledge:
         self.pos = np.zeros((n_auvs, n_targets, 2))
         self.vel = np.zeros((n_auvs, n_targets, 2))
         self.seen_at = np.zeros((n_auvs, n_targets))
-        self.kernel_data = KnowledgeData.build(range2=self.range2, found=self.found, sensed=self.sensed,
-                                               known=self.known, pos=self.pos, vel=self.vel, seen_at=self.seen_at)
+        self.kernel_fields = KnowledgeData.values(range2=self.range2, found=self.found, sensed=self.sensed,
+                                                  known=self.known, pos=self.pos, vel=self.vel, seen_at=self.seen_at)
+
+    kernel_data = LazyBundle(KnowledgeData)
 
     def update(self, d2: np.ndarray, working: np.ndarray, target_pos: np.ndarray, target_vel: np.ndarray,
                time: float, groups: np.ndarray, limits=None) -> np.ndarray:
         """Sense targets within range of working AUVs, given squared target-AUV
         distances `d2` (T, A), then share within the communication `groups`
-        (A,); returns the newly found mask. `limits`: a `limits.LimitsData` (default none)."""
-        if limits is None:
-            n_auvs, n_targets = self.known.shape
-            limits = SensorLimits(HuntConfig(n_auvs=n_auvs, n_targets=n_targets, capture_count=1)).kernel_data
+        (A,); returns the newly found mask. `limits`: a `limits.LimitsData` (default None: no limits)."""
         new = np.zeros(len(self.found), bool)
         sense_targets(d2, working, target_pos, target_vel, time, groups, self.kernel_data, new, limits)
         return new
@@ -223,28 +229,30 @@ class TeamKnowledge:
 def sense_targets(d2, working, target_pos, target_vel, time, groups, knowledge, new, limits):
     """`TeamKnowledge.update` in place (`knowledge`: its `KnowledgeData`): each AUV's own sightings,
     then every member of a group takes the group's latest information of each target. `limits`
-    (`limits.LimitsData`): detections, position noise, and sharing what the members knew `delay`
-    steps ago."""
+    (`limits.LimitsData`, or None when every limit is off: that code is then not compiled): detections,
+    position noise, and sharing what the members knew `delay` steps ago."""
     range2, found, sensed, known = knowledge.range2, knowledge.found, knowledge.sensed, knowledge.known
     pos, vel, seen_at = knowledge.pos, knowledge.vel, knowledge.seen_at
     n_targets, n_auvs = d2.shape
-    detect, noise, noisy = limits.detect, limits.target_noise, limits.noisy
     for j in range(n_targets):
         sensed[j] = False
         for i in range(n_auvs):
-            if working[i] and d2[j, i] <= range2 and detect[j, i]:
-                sensed[j] = True
-                known[i, j] = True
-                pos[i, j, 0], pos[i, j, 1] = target_pos[j, 0], target_pos[j, 1]
-                if noisy:
-                    pos[i, j, 0] += noise[i, j, 0]
-                    pos[i, j, 1] += noise[i, j, 1]
-                vel[i, j, 0], vel[i, j, 1] = target_vel[j, 0], target_vel[j, 1]
-                seen_at[i, j] = time
+            if not (working[i] and d2[j, i] <= range2):
+                continue
+            if limits is not None and not limits.detect[j, i]:
+                continue
+            sensed[j] = True
+            known[i, j] = True
+            pos[i, j, 0], pos[i, j, 1] = target_pos[j, 0], target_pos[j, 1]
+            if limits is not None and limits.noisy:
+                pos[i, j, 0] += limits.target_noise[i, j, 0]
+                pos[i, j, 1] += limits.target_noise[i, j, 1]
+            vel[i, j, 0], vel[i, j, 1] = target_vel[j, 0], target_vel[j, 1]
+            seen_at[i, j] = time
         if sensed[j]:
             new[j] = not found[j]
             found[j] = True
-        if limits.delay > 0 and limits.filled[0]:
+        if limits is not None and limits.delay > 0 and limits.filled[0]:
             _share_delayed(j, groups, known, pos, vel, seen_at, limits)
             continue
         for i in range(n_auvs):

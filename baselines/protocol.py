@@ -20,11 +20,11 @@ import math
 from dataclasses import dataclass
 from typing import Any, Protocol, runtime_checkable
 
-import numba
 import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
+from auv_hunt_env.jit import falses, helper, inline, njit, zeros2
 from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions", "check_params", "validate_ranges",
@@ -33,15 +33,9 @@ __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions"
 DISCRETE_ACTIONS = DISCRETE_HEADINGS  # Discrete(9) of the env: 8 headings 45 deg apart CCW from +x, then stop
 
 
-# Every baselines kernel: cached, with NumPy's error model (a division by zero gives inf / nan as in the
-# array code, not an exception), without a C-callable wrapper (nothing takes a kernel's address; it would
-# only add to the first compile). See `baselines.scripted` for the kernels' bit-for-bit contract, and
-# `auv_hunt_env.jit` for what keeps the first compile short.
-njit = functools.partial(numba.njit, cache=True, error_model="numpy", no_cfunc_wrapper=True)
-# A kernel only other kernels call: no Python wrapper and no cache entry of its own (its callers' entries hold
-# its code); and a small one, compiled inside each caller.
-helper = functools.partial(numba.njit, error_model="numpy", no_cfunc_wrapper=True, no_cpython_wrapper=True)
-inline = functools.partial(njit, inline="always")
+# The baselines kernels use the env's decorators (`auv_hunt_env.jit`: cached, NumPy's error model, the same
+# compile flags, so the numba library functions both packages call compile once per process). See
+# `baselines.scripted` for the kernels' bit-for-bit contract.
 
 
 @runtime_checkable
@@ -164,9 +158,9 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
     n_rays, n_targets, target columns, teammate columns, map cells (see `_columns`)."""
     o_pos, o_vel, o_son, o_tg, o_tm, o_ex, o_t, n_rays, n_t, w_tg, w_tm, m = cols
     P = len(present)
-    pos = np.zeros((n_auvs, 2))
-    vel = np.zeros((n_auvs, 2))
-    working = np.zeros(n_auvs, np.bool_)
+    pos = zeros2(n_auvs)
+    vel = zeros2(n_auvs)
+    working = falses(n_auvs)
     own = np.empty((P, 2))
     for r in range(P):
         own[r, 0] = (batch[r, o_pos] + 1.0) * half
@@ -194,7 +188,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
         working[i0] = batch[1, c] > 0.5
     else:
         working[i0] = True
-    is_present = np.zeros(n_auvs, np.bool_)
+    is_present = falses(n_auvs)
     for r in range(P):
         is_present[present[r]] = True
     for j in range(n_auvs):  # a missing auv_j is broken
@@ -205,7 +199,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
             sonar[r, q] = batch[r, o_son + q] * sonar_range
     found = np.empty(n_t, np.bool_)
     caught = np.empty(n_t, np.bool_)
-    t_pos = np.zeros((n_t, 2))
+    t_pos = zeros2(n_t)
     t_vel = np.empty((n_t, 2))
     t_age = np.empty(n_t)
     for j in range(n_t):
@@ -228,7 +222,7 @@ def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, 
 @njit
 def _to_unit_actions(vel, acting, speed):
     """(P, 2) demanded velocities / `speed`, norm clipped to 1, zero where not `acting`."""
-    out = np.zeros((len(vel), 2))
+    out = zeros2(len(vel))
     for r in range(len(vel)):
         if not acting[r]:
             continue

@@ -44,6 +44,8 @@ import math
 
 import numpy as np
 
+from auv_hunt_env.jit import falses, zeros2
+
 from ..protocol import mean, njit
 from .fields import f64, unit_xy
 
@@ -105,7 +107,7 @@ def _heading_sectors(angle, n_sectors):
     out = np.empty(len(angle), np.int64)
     for i in range(len(angle)):
         a = angle[i] % (2 * math.pi)
-        out[i] = int(math.floor(a / (2 * math.pi / n_sectors) + 1e-9)) % n_sectors
+        out[i] = math.floor(a / (2 * math.pi / n_sectors) + 1e-9) % n_sectors  # numba's floor is an int
     return out
 
 
@@ -145,8 +147,8 @@ def _district_of(pos, area, k):
     side = area / k
     out = np.empty(len(pos), np.int64)
     for i in range(len(pos)):
-        ix = min(max(int(math.floor(pos[i, 0] / side)), 0), k - 1)
-        iy = min(max(int(math.floor(pos[i, 1] / side)), 0), k - 1)
+        ix = min(max(math.floor(pos[i, 0] / side), 0), k - 1)  # numba's floor is an int
+        iy = min(max(math.floor(pos[i, 1] / side), 0), k - 1)
         out[i] = iy * k + ix
     return out
 
@@ -168,15 +170,18 @@ def district_unexplored(explored: np.ndarray, n_districts: int = 4) -> np.ndarra
 def _district_unexplored(explored, k, n_districts):
     """`district_unexplored` with `k` districts a side."""
     m = explored.shape[0]
-    w = np.zeros(n_districts)
-    c = np.zeros(n_districts)
+    w, c = np.empty(n_districts), np.empty(n_districts)
+    for d in range(n_districts):
+        w[d] = c[d] = 0.0
     for iy in range(m):
         by = min((iy * k) // m, k - 1)
         for ix in range(m):
             d = by * k + min((ix * k) // m, k - 1)
             w[d] += explored[iy, ix]
             c[d] += 1.0
-    return 1.0 - w / c
+    for d in range(n_districts):
+        w[d] = 1.0 - w[d] / c[d]
+    return w
 
 
 # descent of U = w_D / H_D + w_H / H_H + w_DD / H_DD (per unit weight) ----------------------------
@@ -192,7 +197,7 @@ def dispersion_descent(pos: np.ndarray, delta: float, mu: float, sigma: float, h
 @njit
 def _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, scale):
     m = len(pos)
-    out = np.zeros((m, 2))
+    out = zeros2(m)
     if m < 2 or not delta < mu or h_d < FLOOR:
         return out
     # 1/H = exp((delta - mu)^2 / (2 sigma^2)); d(1/H)/d delta = (delta - mu) / (sigma^2 H);
@@ -220,11 +225,13 @@ def homodromous_descent(pos: np.ndarray, vel: np.ndarray, sectors: np.ndarray | 
 @njit
 def _homodromous_descent(pos, vel, sectors, n_sectors, min_speed):
     m = len(pos)
-    out = np.zeros((m, 2))
-    moving = np.zeros(m, np.bool_)
+    out = zeros2(m)
+    moving = falses(m)
     for i in range(m):
         moving[i] = math.sqrt(vel[i, 0] * vel[i, 0] + vel[i, 1] * vel[i, 1]) > min_speed
-    n = moving.sum()
+    n = 0
+    for i in range(m):
+        n += moving[i]
     if n < 2:
         return out
     pairs = n * (n - 1) // 2
@@ -284,12 +291,14 @@ def district_descent(pos: np.ndarray, area: float, unexplored: np.ndarray, n_dis
 @njit
 def _district_descent(pos, area, unexplored, k, n_districts, scale):
     m = len(pos)
-    out = np.zeros((m, 2))
+    out = zeros2(m)
     if m < 2:
         return out
     side = area / k
     dist = _district_of(pos, area, k)
-    counts = np.zeros(n_districts, np.int64)
+    counts = np.empty(n_districts, np.int64)
+    for d in range(n_districts):
+        counts[d] = 0
     for i in range(m):
         counts[dist[i]] += 1
     occupied = 0
@@ -340,22 +349,34 @@ def degree_step(pos, vel, angle, moving, state, area, diagonal, explored, k, n_d
     m = len(pos)
     h_d, delta, mu, sigma = state
     sectors = _heading_sectors(angle, SECTORS)
-    moved = sectors[moving]
-    n = len(moved)
+    n = 0
+    for i in range(m):
+        n += moving[i]
+    moved = np.empty(n, np.int64)  # sectors[moving], without compiling boolean indexing
+    q = 0
+    for i in range(m):
+        if moving[i]:
+            moved[q] = sectors[i]
+            q += 1
     h_h = _sector_sum(moved, SECTORS) / (n * (n - 1) // 2) / (SECTORS // 2) if n >= 2 else 1.0
     dist = _district_of(pos, area, k)
-    seen = np.zeros(n_districts, np.bool_)
+    seen = falses(n_districts)
     n_occ = 0
     for i in range(m):
         if not seen[dist[i]]:
             seen[dist[i]] = True
             n_occ += 1
     h_dd = n_occ / min(m, n_districts) if m > 0 else 1.0
+    p0 = _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, area)
+    p1 = _homodromous_descent(pos, vel, sectors, SECTORS, MOVING)
+    p2 = _district_descent(pos, area, _district_unexplored(explored, k, n_districts), k, n_districts, area)
     out = np.empty((3, m, 2))
-    out[0] = _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, area)
-    out[1] = _homodromous_descent(pos, vel, sectors, SECTORS, MOVING)
-    out[2] = _district_descent(pos, area, _district_unexplored(explored, k, n_districts), k, n_districts, area)
-    sums = np.zeros(4)
+    for i in range(m):  # element copies: an array slice assignment would compile numba's error formatter
+        for c in range(2):
+            out[0, i, c], out[1, i, c], out[2, i, c] = p0[i, c], p1[i, c], p2[i, c]
+    sums = np.empty(4)
+    for d in range(4):
+        sums[d] = 0.0
     for d in range(3):
         for i in range(m):
             out[d, i, 0] *= coef[d]
