@@ -259,7 +259,7 @@ def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: in
     clone cannot copy its previous action from its velocity (the "copycat" shortcut of behaviour cloning: a
     teacher's action is close to its last one, which the velocity shows; cloned with it, the policy keeps going
     where it was going and does not start from rest). `augment`: a `symmetry.Symmetries` of the layout; each
-    training sample is seen through one of the square's eight symmetries drawn at random (MLP only).
+    training sample is seen through one of the square's eight symmetries drawn at random (both: MLP only).
     Returns {"train_mse": [...], "val_mse": [...]} per epoch.
     """
     import torch
@@ -275,6 +275,8 @@ def bc_train(policy: Any, demos: dict[str, Any], epochs: int = 5, batch_size: in
         else set()
     is_val = np.isin(demos["episode"], list(val_eps))
     recurrent = _is_recurrent(policy)
+    if recurrent and (shuffle_columns is not None or augment is not None):
+        raise ValueError("shuffle_columns and augment are for MLP policies, not a recurrent one")
     opt = torch.optim.Adam(policy.parameters(), lr=lr)
     policy.set_training_mode(True)
     if recurrent:
