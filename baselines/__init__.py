@@ -33,7 +33,7 @@ def _ipf(config, **params):
 
 
 def _ipf_current(config, **params):
-    return _ipf(config, **{"current_compensation": True, **params})
+    return _ipf(config, **{"current_compensation": True, "current_search": True, **params})
 
 
 def _pf(config, **params):

@@ -81,11 +81,13 @@ def test_ablation_spec():
             assert getattr(pol.params, k) == v
     every = [s for s in specs if len(s.params) == len(ablation.RULES)]
     assert [s.name for s in every] == ["ipf", "pf"]
-    # every rule of the ring and field params has a switch in the ablation (current compensation is an
-    # extension beyond the paper's setting, off by default, compared in the current sweep instead)
+    # every rule of the ring and field params has a switch in the ablation (the current-aware IPF and the
+    # sighting filter are extensions beyond the paper's setting, compared in the current and noise sweeps)
     params = baselines.make("ipf", cfg).params
     bools = [f for f in params.__dataclass_fields__ if isinstance(getattr(params, f), bool)]
-    assert sorted(set(bools) - {"current_compensation"}) == sorted(ablation.RULES)
+    extensions = {"current_compensation", "current_search", "compensate_explorers", "search_drift", "search_pull",
+                  "sighting_filter"}
+    assert sorted(set(bools) - extensions) == sorted(ablation.RULES)
 
 
 def test_ablation_run_writes_table_and_figure(tmp_path):

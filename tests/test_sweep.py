@@ -32,3 +32,26 @@ def test_tiny_sweep_writes_its_outputs_and_resumes_without_rerunning(tmp_path):
 def test_unknown_sweep_is_refused(tmp_path):
     with pytest.raises(ValueError, match="--sweep"):
         sweep.main(["--sweep", "nope", "--out", str(tmp_path), "--quiet"])
+
+
+def test_resume_refuses_a_log_of_other_code(tmp_path):
+    argv = ["--sweep", "detection_prob", "--scenario", "one_target", "--episodes", "1", "--workers", "1",
+            "--max-cycles", "4", "--out", str(tmp_path), "--quiet"]
+    first = sweep.main(argv)["detection_prob"]
+    assert first["code_sha256"] and first["version"] and first["episodes_s"] > 0
+    log = tmp_path / "detection_prob.jsonl"
+    lines = log.read_text().splitlines()
+    head = json.loads(lines[0])
+    head["header"]["code_sha256"] = "0" * 64
+    log.write_text("\n".join([json.dumps(head), *lines[1:]]) + "\n")
+    with pytest.raises(ValueError, match="--resume"):
+        sweep.main([*argv, "--resume"])
+
+
+def test_policies_with_parameters_are_swept(tmp_path, monkeypatch):
+    noise = sweep.Sweep("position_noise", (0.0, 3.0), ("ipf", "ipf[sighting_filter=False]"))
+    monkeypatch.setitem(sweep.SWEEPS, "noise_tiny", noise)
+    out = sweep.main(["--sweep", "noise_tiny", "--scenario", "one_target", "--episodes", "1", "--workers", "1",
+                      "--max-cycles", "6", "--out", str(tmp_path), "--quiet"])["noise_tiny"]
+    assert set(out["points"]) == {"ipf", "ipf[sighting_filter=False]"}
+    assert all(q["episodes"] == 1 for p in out["points"].values() for q in p.values())

@@ -22,9 +22,10 @@ import numpy as np
 
 import auv_hunt_env
 
+from .. import identity
 from ..rollout import rollout
 from . import atomic, runner
-from .spec import PolicySpec, make_policy
+from .spec import make_policy, parse_policies
 
 __all__ = ["Sweep", "SWEEPS", "run_sweep", "wilson", "bootstrap_mean", "main"]
 
@@ -42,13 +43,17 @@ class Sweep:
         return {**self.overrides, **(extra or {}), self.field: value}
 
 
+# uncompensated IPF, IPF with the velocity compensation alone, the current-aware IPF (compensation + search)
+CURRENT_POLICIES = ("ipf", "ipf[current_compensation=True]", "ipf_current")
+
 SWEEPS: dict[str, Sweep] = {
     "comm_range": Sweep("comm_range", (10.0, 20.0, 30.0, 60.0, 120.0, None), label="communication range (m)"),
-    "position_noise": Sweep("position_noise", (0.0, 1.0, 2.0, 3.0, 5.0), label="position noise sigma (m)"),
+    "position_noise": Sweep("position_noise", (0.0, 1.0, 2.0, 3.0, 5.0), ("ipf", "ipf[sighting_filter=False]"),
+                            label="position noise sigma (m)"),
     "detection_prob": Sweep("detection_prob", (1.0, 0.9, 0.8, 0.65, 0.5), label="detection probability per step"),
-    "current_uniform": Sweep("current_speed", (0.0, 0.05, 0.1, 0.15, 0.2), ("ipf", "ipf_current"),
+    "current_uniform": Sweep("current_speed", (0.0, 0.05, 0.1, 0.15, 0.2), CURRENT_POLICIES,
                              {"current": "uniform"}, "uniform current speed (m/s)"),
-    "current_vortex": Sweep("current_speed", (0.0, 0.05, 0.1, 0.15, 0.2), ("ipf", "ipf_current"),
+    "current_vortex": Sweep("current_speed", (0.0, 0.05, 0.1, 0.15, 0.2), CURRENT_POLICIES,
                             {"current": "vortex"}, "vortex current speed at the edges (m/s)"),
 }
 
@@ -104,7 +109,7 @@ def run_point(job: tuple) -> dict:
         _ENVS[items] = (env, {})
     env, pols = _ENVS[items]
     if policy not in pols:
-        pols[policy] = make_policy(PolicySpec(policy, label=policy), env.config)
+        pols[policy] = make_policy(parse_policies(policy)[0], env.config)
     rec = runner.episode_record(policy, seed, rollout(env, pols[policy], seed))
     rec["value"] = key
     return {"record": rec}
@@ -124,8 +129,10 @@ def run_sweep(name: str, sweep: Sweep, scenario: str, episodes: int, seed: int, 
 
     out.mkdir(parents=True, exist_ok=True)
     log_path = out / f"{name}.jsonl"
+    # records are keyed by policy, value and seed; code and version must match to resume
     head = {"header": {"sweep": name, "scenario": scenario, "field": sweep.field,
-                       "overrides": repr(sorted(sweep.config(None, extra).items()))}}  # records are keyed by seed
+                       "overrides": repr(sorted(sweep.config(None, extra).items())),
+                       "version": identity.project_version(), "code_sha256": identity.code_sha256()}}
     done: dict[tuple, dict] = {}
     if resume and log_path.exists():
         lines = atomic.read_jsonl(log_path)
@@ -155,13 +162,22 @@ def run_sweep(name: str, sweep: Sweep, scenario: str, episodes: int, seed: int, 
             runner.BACKENDS[backend].execute(run_point, jobs, _init, min(workers, len(jobs)), on_result)
     summary = {"sweep": name, "scenario": scenario, "field": sweep.field, "overrides": sweep.overrides,
                "episodes": episodes, "seeds": [seed, seed + episodes - 1], "wall_s": time.perf_counter() - t0,
-               "episodes_run": len(jobs), "points": {
+               "episodes_run": len(jobs), "version": head["header"]["version"],
+               "code_sha256": head["header"]["code_sha256"], "workers": workers,
+               "episodes_s": _episodes_time(records, sweep, seeds), "points": {
                    p: {_key(v): summarize_point([r for (q, k, s), r in records.items()
                                                  if q == p and k == _key(v) and s in seeds])
                        for v in sweep.values} for p in sweep.policies}}
     atomic.write_json(out / f"{name}.json", summary)
     plot_sweep(summary, sweep, out / f"{name}.png")
     return summary
+
+
+def _episodes_time(records: dict, sweep: Sweep, seeds: range) -> float:
+    """Seconds inside the sweep's episodes (policy + env, from their per-step costs), summed over workers
+    and over resumed runs."""
+    return float(sum((r["act_us"] + r["env_us"]) * r["steps"] * 1e-6 for (p, k, s), r in records.items()
+                     if p in sweep.policies and s in seeds))
 
 
 def _json(x: dict) -> str:
@@ -243,7 +259,7 @@ def format_summary(s: dict) -> str:
     """A markdown table of a sweep summary."""
     pols = list(s["points"])
     lines = [f"**{s['sweep']}** ({s['field']}; {s['episodes']} episodes per point, seeds {s['seeds'][0]}-"
-             f"{s['seeds'][1]}; {s['wall_s']:.0f} s)", "",
+             f"{s['seeds'][1]}; {s['wall_s']:.0f} s wall, {s.get('episodes_s', 0.0):.0f} s in episodes)", "",
              "| value | " + " | ".join(f"{p} success | {p} time (s)" for p in pols) + " |",
              "|---|" + "---|---|" * len(pols)]
     for key in s["points"][pols[0]]:

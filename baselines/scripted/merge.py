@@ -10,7 +10,9 @@ the same merge, so the joined group continues from one belief. The rules:
   waypoint, current estimate) comes from the belief that heard that AUV most
   recently (ties: the senior), so every AUV keeps its own.
 - *maps*: the obstacle memory keeps each cell's most recent sighting; the
-  coarse "cell last seen" times take the maximum.
+  coarse "cell last seen" times take the maximum; the drift-aware search
+  removes a particle either belief removed and keeps each cell's newer current
+  estimate; the sighting filter keeps each target's estimate of the newer sighting.
 - *assignment*: each AUV's claim (target it hunts, and since when: its last
   "added" entry of the assignment log) comes from the belief that heard it most
   recently. A target claimed by more than `capture_count` AUVs keeps the oldest
@@ -33,9 +35,10 @@ __all__ = ["clone", "merge", "claim_times", "CONSTANT", "PER_AUV", "TEAM", "SPEC
 CONSTANT = ("config", "params", "layout", "dirs", "cell_centres", "hist_len", "rows", "replan_every", "diagonal",
             "k_districts")
 PER_AUV = ("goal", "banned_until", "hist", "hist_n", "escape_until", "escape_sense", "hunt_ff", "waypoint",
-           "current.thrust", "current.estimate", "current.command", "current.samples")
+           "exploring", "current.thrust", "current.estimate", "current.command", "current.samples")
 TEAM = ("rng", "steps", "hist_k", "delta_hist", "degrees", "_push_sum", "_explore_steps")  # pushes: diagnostics
-SPECIAL = ("memory", "cell_seen", "assigner", "ring_r", "ring_closing", "ring_wait", "ring_pinned", "current")
+SPECIAL = ("memory", "cell_seen", "assigner", "ring_r", "ring_closing", "ring_wait", "ring_pinned", "current",
+           "search", "sightings")
 _RING = ("ring_r", "ring_closing", "ring_wait", "ring_pinned")
 
 
@@ -72,6 +75,10 @@ def merge(policies: list, owner: np.ndarray, time: float) -> None:
         base.memory.seen[newer] = other.memory.seen[newer]
         base.memory.point[newer] = other.memory.point[newer]
         np.maximum(base.cell_seen, other.cell_seen, out=base.cell_seen)
+        if base.search is not None:
+            base.search.merge(other.search)
+        if base.sightings is not None:
+            base.sightings.merge(other.sightings)
     if hasattr(base, "assigner"):
         _merge_assignment(policies, owner, time)
     if base.params.goal_exclusion:

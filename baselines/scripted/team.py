@@ -25,6 +25,8 @@ from . import fields as F
 from .current import CurrentEstimator, CurrentParams
 from .fields import unit_xy
 from .memory import ObstacleMemory
+from .search import DriftSearch
+from .sightings import SightingFilter
 
 __all__ = ["ScriptedTeam", "FieldParams", "MEMORY_TTL"]
 
@@ -55,16 +57,19 @@ class FieldParams(CurrentParams):
     sonar_memory: bool = True  # remember sonar hits for `MEMORY_TTL` s (off: this step's hits only)
     safety_filter: bool = True  # hard velocity filter near remembered surfaces, walls and broken AUVs
     local_escape: bool = True  # the local-minimum escape (SPEC 6.1 item 6; the paper leaves it to the degrees)
+    # sensor limits (beyond the paper): filter noisy target sightings (`sightings.py`; only with position_noise)
+    sighting_filter: bool = True
+    sighting_q: float = 0.02  # m^2/s: growth of the estimate's variance per second between sightings
 
     _RANGES = {
         "k_explore": (0.0, 10.0), "k_pursuit": (0.01, 10.0), "d1": (0.5, 15.0), "eta": (0.0, 100.0),
         "agent_reach": (0.0, 20.0), "safety_margin": (0.0, 5.0), "safety_tau": (0.1, 60.0),
         "explored_threshold": (0.05, 1.0), "stale_time": (0.0, 1e6), "escape_window": (1.0, 600.0),
         "escape_progress": (0.0, 1.0), "escape_far": (0.0, 200.0), "escape_time": (0.0, 600.0),
-        "escape_ban": (0.0, 6000.0),
+        "escape_ban": (0.0, 6000.0), "sighting_q": (0.0, 100.0),
     }
 
-    _BOOLS = ("goal_exclusion", "sonar_memory", "safety_filter", "local_escape")
+    _BOOLS = ("goal_exclusion", "sonar_memory", "safety_filter", "local_escape", "sighting_filter")
 
     def __post_init__(self) -> None:
         """Every params class in the hierarchy validates the fields it declares (`_RANGES`, integers `_INTS`,
@@ -111,8 +116,14 @@ class ScriptedTeam:
         self.escape_until = np.full(c.n_auvs, -np.inf)
         self.escape_sense = np.ones(c.n_auvs)
         self.steps = 0
+        self.exploring = np.zeros(c.n_auvs, bool)  # the AUVs `explore_goals` served this step
         p = self.params
-        self.current = CurrentEstimator(c, p.current_gain, p.current_boost) if p.current_compensation else None
+        use_current = p.current_compensation or p.current_search
+        self.current = CurrentEstimator(c, p.current_gain, p.current_boost, p.current_clip) if use_current else None
+        self.search = DriftSearch(c, p.search_particles, p.search_diffusion, p.search_threshold, p.search_weight,
+                                  seed) if p.current_search else None
+        noisy = p.sighting_filter and c.position_noise > 0
+        self.sightings = SightingFilter(c.n_targets, c.position_noise, p.sighting_q, c.dt) if noisy else None
         self._reset_extra()
 
     def _reset_extra(self) -> None:
@@ -123,13 +134,22 @@ class ScriptedTeam:
 
     def act_view(self, view: TeamView) -> dict:
         """Actions of the present AUVs from a decoded view (`act` without the decoding)."""
+        if self.sightings is not None:
+            self.sightings.apply(view)
         self._observe(view)
+        self.exploring[:] = False
         vel = self._velocities(view)
         self.steps += 1
         if self.current is None:
             return to_actions(view, vel, self.config)
         self.current.observe(view)
-        actions = to_actions(view, self.current.compensate(view, vel), self.config)
+        if self.params.current_compensation:
+            comp = self.current.compensate(view, vel)
+            if self.params.compensate_explorers:
+                vel = comp
+            else:
+                vel = np.where(self.exploring[view.present][:, None], vel, comp)
+        actions = to_actions(view, vel, self.config)
         self.current.commanded(view, actions)
         return actions
 
@@ -144,6 +164,11 @@ class ScriptedTeam:
         self.hist[:, k] = view.pos
         self.hist_n = np.where(view.working, self.hist_n + 1, 0)
         self.hist_k += 1
+        if self.search is not None:
+            who = np.flatnonzero(view.working & (self.current.samples > 1))
+            if not self.params.search_drift:
+                who = who[:0]
+            self.search.update(view.pos[view.working], view.pos[who], self.current.estimate[who], view.time)
 
     # knowledge helpers ----------------------------------------------------------
     def target_estimate(self, view: TeamView) -> np.ndarray:
@@ -155,8 +180,12 @@ class ScriptedTeam:
         return self.current.drift(view, est, self.config.area_size)
 
     def explore_pull(self, view: TeamView) -> float:
-        """Eq. 2 first-case magnitude (fraction of v_A): k (N_u/N) / max(A_u/A, 0.05), clipped to [0, 1]."""
-        return min(max(self.params.k_explore * view.unknown_fraction / max(view.unexplored_fraction, 0.05), 0.0), 1.0)
+        """Eq. 2 first-case magnitude (fraction of v_A): k (N_u/N) / max(A_u/A, 0.05), clipped to [0, 1]. With
+        the drift-aware search, A_u/A is the fraction of the cells where a target not found yet may be."""
+        a_u = view.unexplored_fraction
+        if self.search is not None and self.params.search_pull and self.search.support > 0:
+            a_u = self.search.support
+        return min(max(self.params.k_explore * view.unknown_fraction / max(a_u, 0.05), 0.0), 1.0)
 
     def explore_attraction(self, view: TeamView, goal: np.ndarray) -> np.ndarray:
         """(A, 2) eq. 2 first-case pull (m/s) toward each AUV's explore `goal` (A, 2); zero where it is NaN."""
@@ -167,16 +196,23 @@ class ScriptedTeam:
         kept until it is explored (or banned by an escape); if every cell is explored, cells unseen for
         `stale_time`."""
         p, t = self.params, view.time
-        cand = view.explored.ravel() < p.explored_threshold
-        if not cand.any():
-            cand = t - self.cell_seen > p.stale_time
+        self.exploring = who.copy()
+        cand, searching = None, None  # searching: the drift-aware search's costs of the cells (A, C)
+        if self.search is not None:
+            cand = self.search.candidates()
+            if cand.any():
+                searching = self.search.costs(view.pos, self.current.estimate, self.config.auv_speed)
+        if searching is None:
+            cand = view.explored.ravel() < p.explored_threshold
+            if not cand.any():
+                cand = t - self.cell_seen > p.stale_time
         g = np.maximum(self.goal, 0)
         keep = (self.goal >= 0) & cand[g] & (self.banned_until[self.rows, g] <= t) & who
         self.goal = np.where(keep, self.goal, -1)
         need = who & (self.goal < 0)
         if need.any():
-            self.goal = _explore_assign(self.goal, need, view.pos, self.cell_centres, cand, self.banned_until, t,
-                                        self.params.goal_exclusion)
+            cost = _distances(view.pos, self.cell_centres) if searching is None else searching
+            self.goal = _explore_assign(self.goal, need, cost, cand, self.banned_until, t, self.params.goal_exclusion)
         out = np.full((len(self.goal), 2), np.nan)
         sel = who & (self.goal >= 0)
         out[sel] = self.cell_centres[self.goal[sel]]
@@ -272,19 +308,28 @@ def _mark_seen(cell_seen, centres, pos, reach, time):
 
 
 @njit
-def _explore_assign(goal, need, pos, centres, cand, banned_until, time, exclusive):
-    """New goal cells (A,) for the AUVs in `need` (see `ScriptedTeam.explore_goals`): the nearest
-    allowed cell (`cand` and not banned); `exclusive`: one at a time, nearest pair first, cells others
-    head for cost 1e6 more (so they are taken only when nothing else is left)."""
+def _distances(pos, centres):
+    """(A, C) distance of each position (A, 2) to each cell centre (C, 2)."""
     A, C = len(pos), len(centres)
+    d = np.empty((A, C))
+    for i in range(A):
+        for c in range(C):
+            d[i, c] = math.sqrt((pos[i, 0] - centres[c, 0]) ** 2 + (pos[i, 1] - centres[c, 1]) ** 2)
+    return d
+
+
+@njit
+def _explore_assign(goal, need, cost, cand, banned_until, time, exclusive):
+    """New goal cells (A,) for the AUVs in `need` (see `ScriptedTeam.explore_goals`): the cheapest
+    allowed cell (`cand` and not banned) by `cost` (A, C) (the distance, or the drift-aware search's cost);
+    `exclusive`: one at a time, cheapest pair first, cells others head for cost 1e6 more (so they are taken
+    only when nothing else is left)."""
+    A, C = cost.shape
     goal = goal.copy()
     d = np.empty((A, C))
     for i in range(A):
         for c in range(C):
-            if cand[c] and banned_until[i, c] <= time:
-                d[i, c] = math.sqrt((pos[i, 0] - centres[c, 0]) ** 2 + (pos[i, 1] - centres[c, 1]) ** 2)
-            else:
-                d[i, c] = np.inf
+            d[i, c] = cost[i, c] if cand[c] and banned_until[i, c] <= time else np.inf
     if not exclusive:
         for i in range(A):
             if need[i]:
