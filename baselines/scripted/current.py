@@ -34,6 +34,7 @@ from dataclasses import dataclass
 import numpy as np
 
 from auv_hunt_env import HuntConfig
+from auv_hunt_env.jit import falses
 
 from ..protocol import DISCRETE_ACTIONS, TeamView, njit
 
@@ -130,7 +131,7 @@ def compensate(vel: np.ndarray, current: np.ndarray, vmax: float, boost: float =
 def _touching(rows, present, pos, working, targets, sonar, reach):
     """(len(rows),) bool: the present AUVs `rows` (indices into `present`) within `reach` (3,) of a working
     teammate, one of the `targets` (K, 2) or a sonar surface."""
-    out = np.zeros(len(rows), np.bool_)
+    out = falses(len(rows))
     for k in range(len(rows)):
         r = rows[k]
         i = present[r]

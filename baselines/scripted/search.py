@@ -32,8 +32,9 @@ import math
 import numpy as np
 
 from auv_hunt_env import HuntConfig
+from auv_hunt_env.jit import zeros2
 
-from ..protocol import inline, njit
+from ..protocol import helper, njit
 
 __all__ = ["DriftSearch", "CurrentMap", "RESAMPLE_BELOW"]
 
@@ -141,7 +142,7 @@ class DriftSearch:
 _NO_JITTER = np.zeros((0, 2))
 
 
-@inline
+@helper
 def _cell_of(x, y, side, m):
     ix = min(max(int(math.floor(x / side)), 0), m - 1)
     iy = min(max(int(math.floor(y / side)), 0), m - 1)
@@ -161,7 +162,7 @@ def _store(value, stamp, pos, estimate, side, m, time):
 def _nearest_fill(value, stamp, centres):
     """`CurrentMap.field`."""
     C = len(value)
-    out = np.zeros((C, 2))
+    out = zeros2(C)
     for k in range(C):
         best, bd = -1, np.inf
         for q in range(C):
@@ -195,7 +196,9 @@ def _advance(pos, alive, field, jitter, side, m, dt, lo, hi, auvs, r2):
 
 @njit
 def _count(pos, alive, side, m):
-    out = np.zeros(m * m, np.int64)
+    out = np.empty(m * m, np.int64)
+    for k in range(m * m):
+        out[k] = 0
     for q in range(len(pos)):
         if alive[q]:
             out[_cell_of(pos[q, 0], pos[q, 1], side, m)] += 1

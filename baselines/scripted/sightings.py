@@ -22,6 +22,8 @@ sensors' specification.
 
 from __future__ import annotations
 
+import math
+
 import numpy as np
 
 from ..protocol import TeamView, njit
@@ -64,7 +66,7 @@ def _filter(pos, vel, var, stamp, found, t_pos, t_vel, t_age, time, fresh_age, r
             continue
         seen = time - t_age[j]  # when the sighting in the view was made
         if seen > stamp[j] + fresh_age:
-            if not np.isfinite(var[j]):
+            if not math.isfinite(var[j]):
                 pos[j, 0], pos[j, 1] = t_pos[j, 0], t_pos[j, 1]
                 var[j] = r
             else:
@@ -78,5 +80,5 @@ def _filter(pos, vel, var, stamp, found, t_pos, t_vel, t_age, time, fresh_age, r
                 var[j] = (1.0 - k) * p
             vel[j, 0], vel[j, 1] = t_vel[j, 0], t_vel[j, 1]
             stamp[j] = seen
-        if np.isfinite(var[j]):
+        if math.isfinite(var[j]):
             t_pos[j, 0], t_pos[j, 1] = pos[j, 0], pos[j, 1]
