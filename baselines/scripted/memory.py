@@ -54,7 +54,7 @@ class ObstacleMemory:
 
 
 @helper
-def _cell(x, y, cell, n):
+def cell_index(x, y, cell, n):
     """Flat index of the grid cell of (x, y), clamped to the grid."""
     ix = min(max(math.floor(x / cell), 0), n - 1)  # math.floor gives an int in numba
     iy = min(max(math.floor(y / cell), 0), n - 1)
@@ -70,13 +70,13 @@ def _update(seen, point, pos, sonar, dirs, samples, cell, n, sense_range, time):
             lim = sonar[r, q] - 2 * cell
             for s in samples:
                 if s < lim:
-                    seen[_cell(pos[r, 0] + s * dirs[q, 0], pos[r, 1] + s * dirs[q, 1], cell, n)] = -np.inf
+                    seen[cell_index(pos[r, 0] + s * dirs[q, 0], pos[r, 1] + s * dirs[q, 1], cell, n)] = -np.inf
     for r in range(P):
         for q in range(R):
             if sonar[r, q] < sense_range - 1e-3:
                 hx = pos[r, 0] + sonar[r, q] * dirs[q, 0]
                 hy = pos[r, 1] + sonar[r, q] * dirs[q, 1]
-                k = _cell(hx, hy, cell, n)
+                k = cell_index(hx, hy, cell, n)
                 seen[k] = time
                 point[k, 0] = hx
                 point[k, 1] = hy

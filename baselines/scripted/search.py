@@ -34,7 +34,8 @@ import numpy as np
 from auv_hunt_env import HuntConfig
 from auv_hunt_env.jit import zeros2
 
-from ..protocol import helper, njit
+from ..protocol import njit
+from .memory import cell_index
 
 __all__ = ["DriftSearch", "CurrentMap", "RESAMPLE_BELOW"]
 
@@ -142,18 +143,11 @@ class DriftSearch:
 _NO_JITTER = np.zeros((0, 2))
 
 
-@helper
-def _cell_of(x, y, side, m):
-    ix = min(max(int(math.floor(x / side)), 0), m - 1)
-    iy = min(max(int(math.floor(y / side)), 0), m - 1)
-    return iy * m + ix
-
-
 @njit
 def _store(value, stamp, pos, estimate, side, m, time):
     """`CurrentMap.update`."""
     for i in range(len(pos)):
-        k = _cell_of(pos[i, 0], pos[i, 1], side, m)
+        k = cell_index(pos[i, 0], pos[i, 1], side, m)
         value[k, 0], value[k, 1] = estimate[i, 0], estimate[i, 1]
         stamp[k] = time
 
@@ -182,7 +176,7 @@ def _advance(pos, alive, field, jitter, side, m, dt, lo, hi, auvs, r2):
     for q in range(len(pos)):
         if not alive[q]:
             continue
-        k = _cell_of(pos[q, 0], pos[q, 1], side, m)
+        k = cell_index(pos[q, 0], pos[q, 1], side, m)
         x, y = pos[q, 0] + field[k, 0] * dt, pos[q, 1] + field[k, 1] * dt
         if len(jitter):
             x, y = x + jitter[q, 0], y + jitter[q, 1]
@@ -201,7 +195,7 @@ def _count(pos, alive, side, m):
         out[k] = 0
     for q in range(len(pos)):
         if alive[q]:
-            out[_cell_of(pos[q, 0], pos[q, 1], side, m)] += 1
+            out[cell_index(pos[q, 0], pos[q, 1], side, m)] += 1
     return out
 
 
