@@ -63,6 +63,18 @@ def _load_policy(policy, path: Path) -> None:
     policy.load_state_dict(torch.load(path, weights_only=True))
 
 
+def plot_imitation(phases: dict, path: Path, stage: str) -> None:
+    """Eval success of the clone after BC and after each DAgger round, against its training samples."""
+    from baselines.bench.figures import success_curve_figure
+
+    done = [(p["samples"], p["eval"]["success_rate"]) for name, p in phases.items()
+            if (name == "bc" or "/" not in name and name.startswith("dagger")) and "eval" in p]
+    xs, ys = zip(*done) if done else ((), ())
+    success_curve_figure([(xs, ys, "o-", {"label": "BC, then one point per DAgger round"})], path,
+                         f"{path.stem}: the clone on {stage}", "training samples (teacher labels)",
+                         "eval success rate", legend_fontsize=7)
+
+
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--out", required=True, help="models/NAME")
@@ -74,8 +86,12 @@ def main(argv: list[str] | None = None) -> int:
                     help="permute the own-velocity inputs across each BC batch (against the copycat shortcut)")
     ap.add_argument("--augment-symmetry", action="store_true",
                     help="BC sees each sample through one of the square's 8 symmetries (baselines.sb3.symmetry)")
+    ap.add_argument("--features", action="store_true",
+                    help="egocentric feature extractor in front of the MLP (baselines.sb3.features; one area size)")
     ap.add_argument("--demo-stages", default="cur1_open50,cur2_obst70,cur3_two90,cur5_comparison")
     ap.add_argument("--demo-episodes", type=int, default=30, help="IPF episodes per demo stage")
+    ap.add_argument("--demo-stride", type=int, default=1, help="BC keeps every N-th teacher step (and every step "
+                    "within 3 m of an obstacle); DAgger's steps are all kept")
     ap.add_argument("--bc-epochs", type=int, default=4)
     ap.add_argument("--seq-len", type=int, default=64, help="BC window of the LSTM (steps)")
     ap.add_argument("--dagger-rounds", type=int, default=2)
@@ -116,6 +132,18 @@ def main(argv: list[str] | None = None) -> int:
         write_json(log_path, log)
 
     stages = tuple(a.stages.split(",")) if a.stages else auv_hunt_env.CURRICULUM
+
+    def phase_eval(phase: str) -> None:
+        """The clone's team on the last stage right after `phase`; redraws NAME_imitation.png."""
+        from baselines.sb3.policy import LearnedPolicy
+
+        torch.set_num_threads(1)
+        log["phases"][phase]["eval"] = evaluate(final_cfg, "pursuers", LearnedPolicy(policy),
+                                                episodes=a.eval_episodes, seed=EVAL_SEED)
+        torch.set_num_threads(max(1, a.workers))
+        save_log()
+        plot_imitation(log["phases"], stem.with_name(stem.name + "_imitation.png"), stages[-1])
+        print(f"[{phase} eval] {log['phases'][phase]['eval']}", flush=True)
     final_cfg = auv_hunt_env.make_scenario(stages[-1])
     policy = None
     if not a.no_imitation:
@@ -135,7 +163,7 @@ def main(argv: list[str] | None = None) -> int:
                 save_log()
                 print(f"[demos] {st}: {len(d['obs'])} samples in {time.perf_counter() - t:.0f} s", flush=True)
             sets.append(p)
-        policy = I.new_policy(final_cfg, recurrent=a.recurrent, seed=a.seed)
+        policy = I.new_policy(final_cfg, recurrent=a.recurrent, seed=a.seed, features=a.features)
         layout = auv_hunt_env.ObservationLayout("pursuers", final_cfg)
         shuffle = layout.parts["velocity"][0] if a.shuffle_velocity else None
         augment = None
@@ -144,10 +172,13 @@ def main(argv: list[str] | None = None) -> int:
 
             augment = Symmetries(layout)
         bc_path = stem.with_name(stem.name + "_bc.pth")
-        meta = {"recurrent": a.recurrent, "net_arch": [256, 256], "lstm": 64 if a.recurrent else None}
+        meta = {"recurrent": a.recurrent, "net_arch": [256, 256], "lstm": 64 if a.recurrent else None,
+                "features": a.features}
         done_rounds = log.get("dagger_done", -1)
         if not bc_path.exists() or done_rounds + 1 < a.dagger_rounds:  # the demonstrations are needed
-            sets = [_load_npz(p) for p in sets]
+            sets = [I.thin(_load_npz(p), a.demo_stride, layout.parts["sonar"][0], final_cfg.sensing_range)
+                    for p in sets]
+        torch.set_num_threads(max(1, a.workers))  # BC; PPO and the demo workers use one thread each
         if bc_path.exists():
             _load_policy(policy, bc_path)
         else:
@@ -162,6 +193,7 @@ def main(argv: list[str] | None = None) -> int:
             save_log()
             print(f"[bc] {len(demos['obs'])} samples, val mse {h['val_mse']} in {time.perf_counter() - t:.0f} s",
                   flush=True)
+            phase_eval("bc")
         for r in range(done_rounds + 1, a.dagger_rounds):
             t = time.perf_counter()
             new = []
@@ -189,11 +221,13 @@ def main(argv: list[str] | None = None) -> int:
             log["dagger_done"] = r
             save_log()
             print(f"[dagger {r}] {len(demos['obs'])} samples, val mse {h['val_mse']}", flush=True)
+            phase_eval(f"dagger{r}")
+        torch.set_num_threads(1)
         if "bc_eval" not in log:
             from baselines.sb3.policy import LearnedPolicy
 
             res = {}
-            for st in (stages[0], stages[-1]):
+            for st in dict.fromkeys((stages[0], stages[-1])):
                 res[st] = evaluate(auv_hunt_env.make_scenario(st), "pursuers", LearnedPolicy(policy),
                                    episodes=a.eval_episodes, seed=EVAL_SEED)
             log["bc_eval"] = res
@@ -201,7 +235,7 @@ def main(argv: list[str] | None = None) -> int:
             print(f"[bc eval] {res}", flush=True)
     rec = train_curriculum(a.out, stages=stages, timesteps=a.timesteps, stage_timesteps=a.stage_timesteps,
                            advance_at=a.advance_at, eval_every=a.eval_every, eval_episodes=a.eval_episodes,
-                           seed=a.seed, recurrent=a.recurrent, init_policy=policy,
+                           seed=a.seed, recurrent=a.recurrent, init_policy=policy, features=a.features,
                            resume=zip_path.exists(), progress=not a.no_progress,
                            extra={"command": "python scripts/train_curriculum.py " + " ".join(sys.argv[1:]),
                                   "imitation": not a.no_imitation})

@@ -370,3 +370,19 @@ def test_square_symmetries_map_observations_of_the_mirrored_world():
     p = sym.obs_maps
     identity = np.eye(lay.size)
     assert np.array_equal(np.linalg.matrix_power(p[1], 4), identity) and np.array_equal(p[4] @ p[4], identity)
+
+
+def test_thin_keeps_every_nth_step_and_every_step_near_an_obstacle():
+    from baselines.sb3 import imitation as I
+
+    n = 12
+    obs = np.ones((n, 6), np.float32)
+    obs[[4, 7], 3] = 0.1  # sonar columns 2:6 normalised by 20 m: a 2 m hit on steps 4 and 7
+    demos = {"obs": obs, "act": np.zeros((n, 2), np.float32), "agent": np.zeros(n, np.int16),
+             "step": np.arange(n), "reward": np.zeros(n, np.float32), "done": np.zeros(n, bool),
+             "episode": np.zeros(n, np.int32), "stats": [{}], "seeds": [5]}
+    out = I.thin(demos, 3, slice(2, 6), 20.0)
+    assert out["step"].tolist() == [0, 3, 4, 6, 7, 9] and out["seeds"] == [5]
+    assert I.thin(demos, 1, slice(2, 6), 20.0)["step"].tolist() == list(range(n))
+    with pytest.raises(ValueError, match="stride must be >= 1"):
+        I.thin(demos, 0, slice(2, 6), 20.0)

@@ -67,10 +67,11 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                      stage_timesteps: int = 500_000, advance_at: float = 0.7, eval_every: int = 50_000,
                      eval_episodes: int = 10, seed: int = 0, slots: int = 24, recurrent: bool = False,
                      init_policy: Any = None, resume: bool = False, progress: bool = True,
-                     net_arch: tuple[int, ...] = (256, 256), lstm: int = 64, extra: dict | None = None
-                     ) -> dict[str, Any]:
+                     net_arch: tuple[int, ...] = (256, 256), lstm: int = 64, features: bool = False,
+                     extra: dict | None = None) -> dict[str, Any]:
     """Train one model through `stages` (see the module docstring); `init_policy`: an SB3 policy (e.g. cloned
-    from IPF by `imitation.bc_train`) whose weights start a fresh run. Returns the json record."""
+    from IPF by `imitation.bc_train`) whose weights start a fresh run; `features`: the `features.HuntFeatures`
+    extractor (the stages must share the area, which its metric features assume). Returns the json record."""
     import torch
 
     torch.set_num_threads(1)
@@ -79,7 +80,17 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
     cls = curriculum_algo(recurrent)
     args = dict(stages=list(stages), timesteps=timesteps, stage_timesteps=stage_timesteps, advance_at=advance_at,
                 eval_every=eval_every, eval_episodes=eval_episodes, seed=seed, slots=slots, recurrent=recurrent,
-                algo="recurrent_ppo" if recurrent else "ppo", net_arch=list(net_arch), init=init_policy is not None)
+                algo="recurrent_ppo" if recurrent else "ppo", net_arch=list(net_arch), init=init_policy is not None,
+                features=features)
+    extractor = {}
+    if features:
+        from .features import HuntFeatures, layout_kwargs
+
+        sizes = {auv_hunt_env.make_scenario(name).area_size for name in stages}
+        if len(sizes) > 1:
+            raise ValueError(f"stages: the feature extractor needs one area size, got {sorted(sizes)} m")
+        extractor = {"features_extractor_class": HuntFeatures,
+                     "features_extractor_kwargs": layout_kwargs(auv_hunt_env.make_scenario(stages[0]))}
     state: dict[str, Any] = {"stage": 0, "stage_start": 0, "history": [], "wall_time_s": 0.0}
     model = None
     if resume and zip_path.exists() and json_path.exists():
@@ -112,7 +123,7 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
             pol = "MlpLstmPolicy" if recurrent else "MlpPolicy"
             model = cls(pol, venv, seed=seed, device="cpu", verbose=0,
                         policy_kwargs=dict(net_arch=dict(pi=list(net_arch), vf=list(net_arch)),
-                                           **(recurrent_kwargs(lstm) if recurrent else {})),
+                                           **(recurrent_kwargs(lstm) if recurrent else {}), **extractor),
                         **_ppo_kwargs(venv.num_envs, init_policy is not None))
             if init_policy is not None:
                 model.policy.load_state_dict(init_policy.state_dict())

@@ -32,7 +32,7 @@ import auv_hunt_env
 import baselines
 
 __all__ = ["MarkovTeacher", "MARKOV_IPF", "make_teacher", "collect", "new_policy", "policy_state", "load_policy_state",
-           "bc_train", "discounted_returns", "DEMO_SEED"]
+           "bc_train", "thin", "discounted_returns", "DEMO_SEED"]
 
 DEMO_SEED = 100_000
 
@@ -175,6 +175,18 @@ def merge(*sets: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
+def thin(demos: dict[str, Any], stride: int, sonar: slice, sonar_range: float, near_m: float = 3.0) -> dict[str, Any]:
+    """Every `stride`-th step of each trajectory, and every step whose nearest sonar hit is within `near_m`
+    metres (`sonar`: the observation's sonar columns, normalised by `sonar_range`): consecutive teacher steps
+    are nearly the same sample, the rare steps beside an obstacle are the ones a clone gets wrong."""
+    if stride < 1:
+        raise ValueError(f"stride must be >= 1, got {stride}")
+    near = demos["obs"][:, sonar].min(1) * sonar_range < near_m
+    keep = (demos["step"] % stride == 0) | near
+    out = {k: v[keep] for k, v in demos.items() if k in ("obs", "act", "agent", "step", "reward", "done", "episode")}
+    return out | {"stats": demos["stats"], "seeds": demos["seeds"]}
+
+
 def discounted_returns(demos: dict[str, Any], gamma: float = 0.99) -> np.ndarray:
     """(N,) discounted return of each sample along its (episode, agent) trajectory."""
     ret = np.zeros(len(demos["reward"]), np.float32)
@@ -196,24 +208,27 @@ def _is_recurrent(policy: Any) -> bool:
     return hasattr(policy, "lstm_actor")
 
 
-def new_policy(env_or_cfg: Any, recurrent: bool = False, net_arch: tuple[int, ...] = (256, 256), lstm: int = 64,
-               lr: float = 3e-4, seed: int = 0) -> Any:
-    """A fresh SB3 actor-critic policy (MlpPolicy, or sb3-contrib's MlpLstmPolicy) for the pursuers of a config."""
+def new_policy(cfg: Any, recurrent: bool = False, net_arch: tuple[int, ...] = (256, 256), lstm: int = 64,
+               lr: float = 3e-4, seed: int = 0, features: bool = False) -> Any:
+    """A fresh SB3 actor-critic policy (MlpPolicy, or sb3-contrib's MlpLstmPolicy) for the pursuers of a config;
+    `features`: the egocentric `features.HuntFeatures` extractor in front of the MLP."""
     import torch
 
-    env = env_or_cfg if hasattr(env_or_cfg, "observation_space") and not isinstance(env_or_cfg,
-                                                                                  auv_hunt_env.HuntConfig) \
-        else auv_hunt_env.parallel_env(env_or_cfg)
+    env = auv_hunt_env.parallel_env(cfg)
     obs_space, act_space = env.observation_space("auv_0"), env.action_space("auv_0")
     torch.manual_seed(seed)
-    arch = dict(pi=list(net_arch), vf=list(net_arch))
+    kw: dict[str, Any] = {"net_arch": dict(pi=list(net_arch), vf=list(net_arch))}
+    if features:
+        from .features import HuntFeatures, layout_kwargs
+
+        kw |= {"features_extractor_class": HuntFeatures, "features_extractor_kwargs": layout_kwargs(cfg)}
     if recurrent:
         from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
-        return RecurrentActorCriticPolicy(obs_space, act_space, lambda _: lr, net_arch=arch, **recurrent_kwargs(lstm))
+        return RecurrentActorCriticPolicy(obs_space, act_space, lambda _: lr, **kw, **recurrent_kwargs(lstm))
     from stable_baselines3.common.policies import ActorCriticPolicy
 
-    return ActorCriticPolicy(obs_space, act_space, lambda _: lr, net_arch=arch)
+    return ActorCriticPolicy(obs_space, act_space, lambda _: lr, **kw)
 
 
 def recurrent_kwargs(lstm: int = 64) -> dict[str, Any]:

@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import io
 import json
+import math
 import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
@@ -96,6 +97,9 @@ def network_json(policy: Any) -> dict:
     """The `policy` block of a model json for an SB3 policy module (what `load_policy` rebuilds)."""
     arch = getattr(policy, "net_arch", None)
     out = {"net_arch": json.loads(json.dumps(arch)), "activation_fn": policy.activation_fn.__name__}
+    extractor = getattr(policy, "features_extractor", None)
+    if hasattr(extractor, "json_kwargs"):  # one of features.FEATURE_EXTRACTORS
+        out["features_extractor"] = {"name": extractor.json_name, "kwargs": extractor.json_kwargs()}
     if hasattr(policy, "lstm_actor"):  # sb3-contrib RecurrentActorCriticPolicy
         out |= {"lstm_hidden_size": policy.lstm_actor.hidden_size, "n_lstm_layers": policy.lstm_actor.num_layers,
                 "enable_critic_lstm": policy.lstm_critic is not None, "shared_lstm": bool(policy.shared_lstm)}
@@ -116,6 +120,8 @@ def _net(meta: dict, algo: str, path: Path) -> dict:
     if act not in ACTIVATIONS:
         raise _bad(path, f"policy.activation_fn must be one of {list(ACTIVATIONS)}, got {act!r}")
     out = {"net_arch": arch, "activation_fn": act}
+    if net.get("features_extractor") is not None:
+        out["features_extractor"] = _extractor(net["features_extractor"], path)
     if algo == "recurrent_ppo":  # sb3-contrib's LSTM options: plain ints / bools, checked
         for k, typ in LSTM_KEYS.items():
             if k in net:
@@ -124,6 +130,33 @@ def _net(meta: dict, algo: str, path: Path) -> dict:
                     raise _bad(path, f"policy.{k} must be a {typ.__name__}, got {v!r}")
                 out[k] = v
     return out
+
+
+def _extractor(block: Any, path: Path) -> tuple[type, dict]:
+    """(class, kwargs) of a `policy.features_extractor` block: a registered name and plain-number kwargs."""
+    from .features import FEATURE_EXTRACTORS
+
+    if not isinstance(block, dict) or set(block) != {"name", "kwargs"} or block["name"] not in FEATURE_EXTRACTORS:
+        raise _bad(path, f"policy.features_extractor must be {{name, kwargs}} with name one of "
+                         f"{sorted(FEATURE_EXTRACTORS)}, got {block!r}")
+    cls, kwargs = FEATURE_EXTRACTORS[block["name"]], block["kwargs"]
+    expected = cls.JSON_TYPES
+    if not isinstance(kwargs, dict) or set(kwargs) != set(expected):
+        raise _bad(path, f"policy.features_extractor.kwargs must have exactly the keys {sorted(expected)}, got "
+                         f"{kwargs!r}")
+    for k, typ in expected.items():
+        if not _plain(kwargs[k], typ):
+            raise _bad(path, f"policy.features_extractor.kwargs.{k} must be a {typ.__name__}, got {kwargs[k]!r}")
+    return cls, {k: typ(kwargs[k]) for k, typ in expected.items()}
+
+
+def _plain(v: Any, typ: type) -> bool:
+    """`v` is a json value of type `typ`: a bool, a finite number, or an int in [1, 4096]."""
+    if typ is bool:
+        return isinstance(v, bool)
+    if typ is float:
+        return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
+    return type(v) is int and 0 < v <= 4096
 
 
 def _weights(zip_path: Path) -> dict:
@@ -170,6 +203,8 @@ def load_policy(zip_path: Path, json_path: Path, algo: str | None = None) -> tup
     obs_space, act_space = team_spaces(cfg, meta["train"].get("team", "pursuers"))
     cls = SACPolicy if trained == "sac" else ActorCriticPolicy
     extra = {k: net[k] for k in LSTM_KEYS if k in net}
+    if "features_extractor" in net:
+        extra["features_extractor_class"], extra["features_extractor_kwargs"] = net["features_extractor"]
     if trained == "recurrent_ppo":
         from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy as cls
     policy = cls(obs_space, act_space, lambda _: 0.0, net_arch=net["net_arch"],
