@@ -15,7 +15,7 @@ import numpy as np
 from numba.core import types
 from numba.experimental import structref
 
-from .jit import njit
+from .jit import entry, helper, njit
 from .structs import KernelData, LazyBundle, constructor, define
 
 __all__ = ["PolygonSet", "Sonar", "SonarData", "covered", "nearest_surface", "near_circles", "ray_directions",
@@ -139,12 +139,12 @@ class Sonar:
         """Distance along each ray to the first wall or obstacle, capped at the
         range; 0 for an origin inside an obstacle or outside the area. origins (P, 2), circles (C, 3)."""
         out = np.empty((len(origins), len(self.dirs)))
-        cast_rays(np.ascontiguousarray(origins, float), np.ascontiguousarray(circles, float).reshape(-1, 3),
+        entry(cast_rays)(np.ascontiguousarray(origins, float), np.ascontiguousarray(circles, float).reshape(-1, 3),
                self.kernel_data, out)
         return out
 
 
-@njit
+@helper
 def cast_rays(origins, circles, sonar, out):
     """Fill `out` (P, R) with the first-hit distance of each ray (see `Sonar.sweep`) of `sonar` (`SonarData`).
 

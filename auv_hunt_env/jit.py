@@ -39,7 +39,7 @@ import functools
 import numba
 import numpy as np
 
-__all__ = ["njit", "helper", "inline", "zeros2", "falses"]
+__all__ = ["njit", "helper", "inline", "entry", "zeros2", "falses"]
 
 _FLAGS = dict(nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 
@@ -54,7 +54,15 @@ inline = functools.partial(njit, inline="always")
 function of arrays or bundles called at one place (see the module docstring)."""
 
 
-@njit
+@functools.cache
+def entry(h):
+    """The Python-callable kernel of helper `h` (the same code, a dispatcher of its own): Python calls
+    `entry(h)(...)`, kernels call `h`, so a run whose kernels call `h` compiles no Python wrapper and no cache
+    entry for it, and one that calls it only from Python compiles only the kernel."""
+    return njit(h.py_func)
+
+
+@helper
 def zeros2(n):
     """`np.zeros((n, 2))` in kernels (see the module docstring)."""
     out = np.empty((n, 2))
@@ -63,7 +71,7 @@ def zeros2(n):
     return out
 
 
-@njit
+@helper
 def falses(n):
     """`np.zeros(n, np.bool_)` in kernels (see the module docstring)."""
     out = np.empty(n, np.bool_)

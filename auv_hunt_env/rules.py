@@ -7,7 +7,7 @@ import math
 import numpy as np
 
 from .config import HuntConfig
-from .jit import helper, njit
+from .jit import entry, helper, njit
 
 __all__ = ["encircled", "capture_step", "due_breakdowns", "pursuer_team_terms", "pursuer_own_terms",
            "target_reward_terms"]
@@ -64,12 +64,12 @@ def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=N
         d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
         d2 = (d * d).sum(axis=2)
     new_hold, caught = np.array(hold, np.int64), np.zeros(len(target_pos), bool)
-    _capture(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count, cfg.capture_hold_steps,
+    entry(_capture)(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count, cfg.capture_hold_steps,
              new_hold, caught)
     return new_hold, caught
 
 
-@njit
+@helper
 def _capture(d2, working, free, target_pos, auv_pos, radius2, count, hold_steps, hold, caught) -> int:
     """`capture_step` in place: advance the hold counts `hold`, fill the newly
     caught mask `caught`; returns how many targets were caught."""

@@ -13,7 +13,7 @@ from numba.experimental import structref
 
 from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
-from .jit import inline, njit
+from .jit import entry, helper, inline, njit
 from .structs import KernelData, LazyBundle, constructor, define
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
@@ -145,7 +145,7 @@ class ExploredMap:
         """Mark cells within range of `positions` (P, 2); returns how many free
         cells became explored."""
         positions = np.ascontiguousarray(positions, float).reshape(-1, 2)
-        new = mark_explored(positions, np.ones(len(positions), bool), self.kernel_data)
+        new = entry(mark_explored)(positions, np.ones(len(positions), bool), self.kernel_data)
         self.n_explored += new
         return new
 
@@ -221,11 +221,11 @@ class TeamKnowledge:
         distances `d2` (T, A), then share within the communication `groups`
         (A,); returns the newly found mask. `limits`: a `limits.LimitsData` (default None: no limits)."""
         new = np.zeros(len(self.found), bool)
-        sense_targets(d2, working, target_pos, target_vel, time, groups, self.kernel_data, new, limits)
+        entry(sense_targets)(d2, working, target_pos, target_vel, time, groups, self.kernel_data, new, limits)
         return new
 
 
-@njit
+@helper
 def sense_targets(d2, working, target_pos, target_vel, time, groups, knowledge, new, limits):
     """`TeamKnowledge.update` in place (`knowledge`: its `KnowledgeData`): each AUV's own sightings,
     then every member of a group takes the group's latest information of each target. `limits`
@@ -296,7 +296,7 @@ def _window(position, m):
     return (bx + 0.5) * cell - position[0], (by + 0.5) * cell - position[1], (by + pad) * stride + bx + pad
 
 
-@njit
+@helper
 def mark_explored(positions, use, m):
     """Mark the window cells within range of each position `positions[p]` with `use[p]` in the team's map
     of `m` (`MapData`); update the coarse counts and fractions; return the number of free cells newly explored."""

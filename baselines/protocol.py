@@ -24,11 +24,11 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
-from auv_hunt_env.jit import falses, helper, inline, njit, zeros2
+from auv_hunt_env.jit import entry, falses, helper, inline, njit, zeros2
 from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions", "check_params", "validate_ranges",
-           "DISCRETE_ACTIONS", "mean", "njit", "helper", "inline"]
+           "DISCRETE_ACTIONS", "mean", "njit", "helper", "inline", "entry"]
 
 DISCRETE_ACTIONS = DISCRETE_HEADINGS  # Discrete(9) of the env: 8 headings 45 deg apart CCW from +x, then stop
 

@@ -18,7 +18,7 @@ import baselines
 import baselines.scripted
 from auv_hunt_env import HuntConfig
 from auv_hunt_env.geometry import Sonar, SonarData
-from auv_hunt_env.jit import _FLAGS, falses, zeros2
+from auv_hunt_env.jit import _FLAGS, entry, falses, zeros2
 from auv_hunt_env.limits import SensorLimits
 from auv_hunt_env.sensing import TeamKnowledge, ray_directions
 from baselines.bench.compile_profile import PARTS, run_profile
@@ -53,10 +53,18 @@ def test_every_kernel_compiles_with_the_shared_flags():
 
 
 def test_zeroed_arrays():
-    z, f = zeros2(3), falses(4)
+    z, f = entry(zeros2)(3), entry(falses)(4)
     assert z.shape == (3, 2) and z.dtype == np.float64 and not z.any() and not np.signbit(z).any()
     assert f.shape == (4,) and f.dtype == np.bool_ and not f.any()
-    assert zeros2(0).shape == (0, 2) and falses(0).shape == (0,)
+    assert entry(zeros2)(0).shape == (0, 2) and entry(falses)(0).shape == (0,)
+
+
+def test_entry_is_the_helpers_code_callable_from_python():
+    """A helper has no Python wrapper; its `entry` is one kernel (memoised) of the same function, with the
+    shared flags."""
+    assert zeros2.targetoptions.get("no_cpython_wrapper") and not entry(zeros2).targetoptions.get("no_cpython_wrapper")
+    assert entry(zeros2) is entry(zeros2) and entry(zeros2).py_func is zeros2.py_func
+    assert {k: entry(zeros2).targetoptions.get(k) for k in _FLAGS} == _FLAGS
 
 
 def test_limits_off_means_no_limits_bundle():
@@ -118,7 +126,7 @@ def test_bundle_fields_are_checked():
 def test_compile_profile_attributes_the_first_compile():
     """A new process with an empty cache compiles `zeros2` once: the profile names it, with its time split into
     the four parts, and the numba library functions it pulls in (np.empty) on their own row."""
-    p = run_profile("from auv_hunt_env.jit import zeros2\nzeros2(3)\nzeros2(5)\n")
+    p = run_profile("from auv_hunt_env.jit import entry, zeros2\nentry(zeros2)(3)\nentry(zeros2)(5)\n")
     assert set(p["inclusive"]) == {"auv_hunt_env.jit.zeros2"}
     assert p["signatures"]["auv_hunt_env.jit.zeros2"] == 1
     assert "numba library functions" in p["exclusive"]

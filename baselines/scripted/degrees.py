@@ -44,7 +44,7 @@ import math
 
 import numpy as np
 
-from auv_hunt_env.jit import falses, zeros2
+from auv_hunt_env.jit import entry, falses, helper, zeros2
 
 from ..protocol import mean, njit
 from .fields import f64, unit_xy
@@ -98,10 +98,10 @@ def _pair_distances(pos):
 
 def heading_sectors(vel: np.ndarray, n_sectors: int = SECTORS) -> np.ndarray:
     """(m,) sector index of each heading (sector k covers [k, k+1) * 360/n_sectors deg from +x)."""
-    return _heading_sectors(np.arctan2(vel[:, 1], vel[:, 0]), int(n_sectors))
+    return entry(_heading_sectors)(np.arctan2(vel[:, 1], vel[:, 0]), int(n_sectors))
 
 
-@njit
+@helper
 def _heading_sectors(angle, n_sectors):
     """`heading_sectors` from the headings' atan2 `angle` (m,)."""
     out = np.empty(len(angle), np.int64)
@@ -116,16 +116,16 @@ def homodromous_degree(sectors: np.ndarray, n_sectors: int = SECTORS) -> float:
     m = len(sectors)
     if m < 2:
         return 1.0
-    return _sector_sum(np.asarray(sectors, np.int64), int(n_sectors)) / (m * (m - 1) // 2) / (n_sectors // 2)
+    return entry(_sector_sum)(np.asarray(sectors, np.int64), int(n_sectors)) / (m * (m - 1) // 2) / (n_sectors // 2)
 
 
-@njit
+@helper
 def _circ(a, b, n_sectors):
     d = abs(a - b) % n_sectors
     return min(d, n_sectors - d)
 
 
-@njit
+@helper
 def _sector_sum(sectors, n_sectors):
     """Sum over pairs of the circular difference of the `sectors` (m,) (exact: integer sum)."""
     m = len(sectors)
@@ -138,10 +138,10 @@ def _sector_sum(sectors, n_sectors):
 
 def district_of(pos: np.ndarray, area: float, n_districts: int = 4) -> np.ndarray:
     """(m,) district index (row-major, rows = y) of each position; `n_districts` must be a square."""
-    return _district_of(f64(pos).reshape(-1, 2), float(area), math.isqrt(n_districts))
+    return entry(_district_of)(f64(pos).reshape(-1, 2), float(area), math.isqrt(n_districts))
 
 
-@njit
+@helper
 def _district_of(pos, area, k):
     """`district_of` with `k` districts a side."""
     side = area / k
@@ -163,10 +163,10 @@ def district_degree(districts: np.ndarray, n_districts: int = 4) -> float:
 
 def district_unexplored(explored: np.ndarray, n_districts: int = 4) -> np.ndarray:
     """(N_d,) unexplored fraction of each district from the coarse map [iy, ix]."""
-    return _district_unexplored(f64(explored), math.isqrt(n_districts), int(n_districts))
+    return entry(_district_unexplored)(f64(explored), math.isqrt(n_districts), int(n_districts))
 
 
-@njit
+@helper
 def _district_unexplored(explored, k, n_districts):
     """`district_unexplored` with `k` districts a side."""
     m = explored.shape[0]
@@ -190,11 +190,11 @@ def _district_unexplored(explored, k, n_districts):
 def dispersion_descent(pos: np.ndarray, delta: float, mu: float, sigma: float, h_d: float, diagonal: float,
                        scale: float) -> np.ndarray:
     """(m, 2) -d(1/max(H_D, FLOOR))/d(p_i / scale) for each AUV, zero unless delta < mu."""
-    return _dispersion_descent(f64(pos), float(delta), float(mu), float(sigma), float(h_d), float(diagonal),
+    return entry(_dispersion_descent)(f64(pos), float(delta), float(mu), float(sigma), float(h_d), float(diagonal),
                                float(scale))
 
 
-@njit
+@helper
 def _dispersion_descent(pos, delta, mu, sigma, h_d, diagonal, scale):
     m = len(pos)
     out = zeros2(m)
@@ -219,10 +219,10 @@ def homodromous_descent(pos: np.ndarray, vel: np.ndarray, sectors: np.ndarray | 
     sector; see the module docstring). `sectors`: `heading_sectors(vel, n_sectors)` if known."""
     vel = f64(vel)
     sectors = heading_sectors(vel, n_sectors) if sectors is None else np.asarray(sectors, np.int64)
-    return _homodromous_descent(f64(pos), vel, sectors, int(n_sectors), float(min_speed))
+    return entry(_homodromous_descent)(f64(pos), vel, sectors, int(n_sectors), float(min_speed))
 
 
-@njit
+@helper
 def _homodromous_descent(pos, vel, sectors, n_sectors, min_speed):
     m = len(pos)
     out = zeros2(m)
@@ -284,11 +284,11 @@ def district_descent(pos: np.ndarray, area: float, unexplored: np.ndarray, n_dis
                      scale: float | None = None) -> np.ndarray:
     """(m, 2) finite-difference descent of 1/H_DD w.r.t. each AUV's position (units of `scale`, default the
     area side): toward the district whose entry lowers 1/H_DD most per unit distance to its centre."""
-    return _district_descent(f64(pos), float(area), f64(unexplored), math.isqrt(n_districts), int(n_districts),
+    return entry(_district_descent)(f64(pos), float(area), f64(unexplored), math.isqrt(n_districts), int(n_districts),
                              float(area if scale is None else scale))
 
 
-@njit
+@helper
 def _district_descent(pos, area, unexplored, k, n_districts, scale):
     m = len(pos)
     out = zeros2(m)

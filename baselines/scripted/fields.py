@@ -17,7 +17,7 @@ import numpy as np
 
 from auv_hunt_env.jit import zeros2
 
-from ..protocol import helper, njit
+from ..protocol import entry, helper, njit
 
 __all__ = ["f64", "unit", "unit_xy", "clip_norm", "sonar_repulsion", "agent_repulsion", "safety_filter",
            "field_velocity"]
@@ -56,10 +56,10 @@ def unit_xy(x, y):
 def clip_norm(v: np.ndarray, vmax: float) -> np.ndarray:
     """`v` (..., 2) with each vector's norm clipped to `vmax`."""
     v = f64(v)
-    return _clip_norm(v.reshape(-1, 2), float(vmax)).reshape(v.shape)
+    return entry(_clip_norm)(v.reshape(-1, 2), float(vmax)).reshape(v.shape)
 
 
-@njit
+@helper
 def _clip_norm(v, vmax):
     """`clip_norm` of (n, 2) float64 vectors."""
     out = np.empty((len(v), 2))
@@ -78,11 +78,11 @@ def sonar_repulsion(sonar: np.ndarray, dirs: np.ndarray, body_radius: float, d1:
     eta (1/c - 1/d1) / c^2 * g away from the hit, with the goal factor g = min(goal_dist / d1, 1)^n
     (so the field's minimum stays at a goal near an obstacle), plus the factor's own pull toward the goal
     is left to the attraction term (it is zero beyond d1 of the goal)."""
-    return _sonar_repulsion(f64(sonar), f64(dirs), float(body_radius), float(d1), float(eta),
+    return entry(_sonar_repulsion)(f64(sonar), f64(dirs), float(body_radius), float(d1), float(eta),
                             _shaped(goal_dist, (len(sonar),)), float(n))
 
 
-@njit
+@helper
 def _sonar_repulsion(sonar, dirs, body_radius, d1, eta, goal_dist, n):
     """`sonar_repulsion` of (P, R) float64 ranges (`goal_dist` (P,)); c floored at 0.05 m."""
     P, R = sonar.shape
@@ -106,10 +106,10 @@ def _sonar_repulsion(sonar, dirs, body_radius, d1, eta, goal_dist, n):
 def agent_repulsion(pos: np.ndarray, others: np.ndarray, reach: float, body: float, vmax: float) -> np.ndarray:
     """(P, 2) push of each of `pos` away from `others` (Q, 2) closer than `reach` (centre distance),
     growing linearly to `vmax` at contact distance `body`; identical points are ignored."""
-    return _agent_repulsion(f64(pos), f64(others).reshape(-1, 2), float(reach), float(body), float(vmax))
+    return entry(_agent_repulsion)(f64(pos), f64(others).reshape(-1, 2), float(reach), float(body), float(vmax))
 
 
-@njit
+@helper
 def _agent_repulsion(pos, others, reach, body, vmax):
     """`agent_repulsion` of float64 (P, 2) `pos` and (Q, 2) `others`."""
     P, Q = len(pos), len(others)
@@ -138,11 +138,11 @@ def safety_filter(vel: np.ndarray, pos: np.ndarray, points: np.ndarray, valid: n
     """Limit each velocity so that its approach speed toward every obstacle point (P, Q, 2) is at most
     max(0, (clearance - margin) / tau), clearance = distance - body (P, Q). Projects the worst violation
     away, `iterations` times."""
-    return _safety_filter(f64(vel), f64(pos), f64(points), np.asarray(valid, bool),
+    return entry(_safety_filter)(f64(vel), f64(pos), f64(points), np.asarray(valid, bool),
                           _shaped(body, np.shape(valid)), float(margin), float(tau), int(iterations))
 
 
-@njit
+@helper
 def _safety_filter(vel, pos, points, valid, body, margin, tau, iterations):
     """`safety_filter` of float64 arrays; the worst valid violation (first on ties) each iteration."""
     P, Q = valid.shape

@@ -8,7 +8,7 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig
 
-from ..protocol import helper, njit
+from ..protocol import entry, helper, njit
 
 __all__ = ["ObstacleMemory"]
 
@@ -34,12 +34,12 @@ class ObstacleMemory:
     def near(self, pos: np.ndarray, reach: float, time: float) -> tuple[np.ndarray, np.ndarray]:
         """Remembered points within a square window of half-side `reach` around each position:
         (P, W, 2) points and (P, W) valid mask."""
-        return _window(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(pos, float),
+        return entry(_window)(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(pos, float),
                        self._cells(reach), time)
 
     def valid_near(self, point: np.ndarray, reach: float, time: float) -> np.ndarray:
         """(Q, 2) the valid remembered points in the window of half-side `reach` around one `point` (2,)."""
-        return _points(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(point, float),
+        return entry(_points)(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(point, float),
                        self._cells(reach), time)
 
     def obstacle_points(self, pos: np.ndarray, reach: float, time: float, area: float, broken: np.ndarray,
@@ -82,7 +82,7 @@ def _update(seen, point, pos, sonar, dirs, samples, cell, n, sense_range, time):
                 point[k, 1] = hy
 
 
-@njit
+@helper
 def _window(seen, point, cell, n, ttl, pos, w, time):
     """(P, (2w+1)^2, 2) remembered points of the cells within `w` cells of each position (row-major,
     y outer) and their (P, W) validity (inside the grid and seen less than `ttl` ago)."""
@@ -106,7 +106,7 @@ def _window(seen, point, cell, n, ttl, pos, w, time):
     return pts, valid
 
 
-@njit
+@helper
 def _points(seen, point, cell, n, ttl, pos, w, time):
     """(Q, 2) the valid remembered points within `w` cells of the single position `pos` (2,), in window order."""
     pts, valid = _window(seen, point, cell, n, ttl, pos.reshape((1, 2)), w, time)
