@@ -9,7 +9,7 @@ from numba.core import types
 from numba.experimental import structref
 
 from .config import HuntConfig
-from .jit import entry, helper, njit
+from .jit import helper, njit
 from .rules import sort_prefix
 from .structs import KernelData, LazyBundle, constructor, define
 
@@ -111,7 +111,7 @@ class TargetBehaviour:
         draws = rng.random(2 * cfg.n_targets) if self.draws_next() else NO_DRAWS
         self.step_count += 1
         out = np.empty((cfg.n_targets, 2))
-        entry(target_demands)(self.kernel_data, draws, rel, d2, working, rays, ray_dirs, out)
+        target_demands(self.kernel_data, draws, rel, d2, working, rays, ray_dirs, out)
         return out
 
 
@@ -129,7 +129,7 @@ def _unit2(x: float, y: float) -> tuple[float, float]:
 NO_DRAWS = np.zeros(0)
 
 
-@helper
+@njit
 def target_demands(targets, draws, rel, d2, working, rays, dirs, out):
     """Fill `out` (T, 2) with each target's velocity demand (`targets`: the `TargetData`); a wandering target
     that is repelled turns its `heading` (updated in place) away. With `draws`

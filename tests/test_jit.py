@@ -137,6 +137,18 @@ def test_compile_profile_attributes_the_first_compile():
     assert p["inclusive"]["auv_hunt_env.jit.zeros2"] == pytest.approx(total, rel=0.05)
 
 
+@pytest.mark.parametrize("workload", ["env", "ipf_comparison"])
+def test_first_run_compiles_each_function_once(workload):
+    """A first run compiles each of our functions for one signature: a kernel Python calls as well as kernels
+    is one `njit` kernel, not a helper plus its `entry` (that would compile it twice)."""
+    from baselines.bench.speed import COLD
+
+    p = run_profile(COLD[workload])
+    ours = {k: n for k, n in p["signatures"].items() if k != "numba library functions"}
+    assert "auv_hunt_env.perception._perceive" in ours
+    assert {k: n for k, n in ours.items() if n != 1} == {}
+
+
 def test_compile_flags_are_numba_options():
     """`_FLAGS` are real numba options (a typo would be ignored silently by functools.partial until compile)."""
     f = numba.njit(**_FLAGS)(lambda x: x + 1)

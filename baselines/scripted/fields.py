@@ -56,10 +56,10 @@ def unit_xy(x, y):
 def clip_norm(v: np.ndarray, vmax: float) -> np.ndarray:
     """`v` (..., 2) with each vector's norm clipped to `vmax`."""
     v = f64(v)
-    return entry(_clip_norm)(v.reshape(-1, 2), float(vmax)).reshape(v.shape)
+    return _clip_norm(v.reshape(-1, 2), float(vmax)).reshape(v.shape)
 
 
-@helper
+@njit
 def _clip_norm(v, vmax):
     """`clip_norm` of (n, 2) float64 vectors."""
     out = np.empty((len(v), 2))

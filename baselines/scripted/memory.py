@@ -39,7 +39,7 @@ class ObstacleMemory:
 
     def valid_near(self, point: np.ndarray, reach: float, time: float) -> np.ndarray:
         """(Q, 2) the valid remembered points in the window of half-side `reach` around one `point` (2,)."""
-        return entry(_points)(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(point, float),
+        return _points(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(point, float),
                        self._cells(reach), time)
 
     def obstacle_points(self, pos: np.ndarray, reach: float, time: float, area: float, broken: np.ndarray,
@@ -106,7 +106,7 @@ def _window(seen, point, cell, n, ttl, pos, w, time):
     return pts, valid
 
 
-@helper
+@njit
 def _points(seen, point, cell, n, ttl, pos, w, time):
     """(Q, 2) the valid remembered points within `w` cells of the single position `pos` (2,), in window order."""
     pts, valid = _window(seen, point, cell, n, ttl, pos.reshape((1, 2)), w, time)
