@@ -38,6 +38,10 @@ import functools
 
 import numba
 import numpy as np
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import AnalysisPass, register_pass
+from numba.core.registry import CPUDispatcher
+from numba.core.typed_passes import AnnotateTypes
 
 __all__ = ["njit", "helper", "inline", "entry", "zeros2", "falses"]
 
@@ -46,8 +50,49 @@ _FLAGS = dict(nogil=True, error_model="numpy", no_cfunc_wrapper=True)
 njit = functools.partial(numba.njit, cache=True, **_FLAGS)
 """A kernel: cached, without the GIL, NumPy's error model, without a C-callable wrapper."""
 
-helper = functools.partial(numba.njit, no_cpython_wrapper=True, **_FLAGS)
-"""A function only kernels call (not callable from Python)."""
+
+
+@register_pass(mutates_CFG=False, analysis_only=True)
+class _NoPythonWrapper(AnalysisPass):
+    """Lower without the Python wrapper: set after typing, so the library functions the function's typing
+    compiled saw the kernels' flags (numba keys them by the caller's flags, `no_cpython_wrapper` included)."""
+
+    _name = "auv_hunt_no_python_wrapper"
+
+    def __init__(self):
+        AnalysisPass.__init__(self)
+
+    def run_pass(self, state):
+        state.flags.no_cpython_wrapper = True
+        return False
+
+
+class _HelperCompiler(CompilerBase):
+    """numba's nopython pipeline with `_NoPythonWrapper` before the lowering."""
+
+    def define_pipelines(self):
+        pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
+        pm.add_pass_after(_NoPythonWrapper, AnnotateTypes)
+        pm.finalize()
+        return [pm]
+
+
+class _HelperDispatcher(CPUDispatcher):
+    """A helper's dispatcher: it has no Python wrapper, so a call from Python raises instead of crashing."""
+
+    def __call__(self, *args, **kws):
+        f = self.py_func
+        raise TypeError(f"{f.__module__}.{f.__qualname__} is a helper of kernels (no Python wrapper): from Python "
+                        f"call auv_hunt_env.jit.entry({f.__name__})(...)")
+
+
+def helper(func):
+    """A function only kernels call (not callable from Python, see `entry`): the kernels' flags, without a
+    Python wrapper and without a cache entry of its own (its callers' entries hold its code)."""
+    if numba.config.DISABLE_JIT:
+        return func
+    return _HelperDispatcher(py_func=func, locals={}, targetoptions={"nopython": True, **_FLAGS},
+                             pipeline_class=_HelperCompiler)
 
 inline = functools.partial(njit, inline="always")
 """A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own: for a
@@ -59,7 +104,7 @@ def entry(h):
     """The Python-callable kernel of helper `h` (the same code, a dispatcher of its own): Python calls
     `entry(h)(...)`, kernels call `h`, so a run whose kernels call `h` compiles no Python wrapper and no cache
     entry for it, and one that calls it only from Python compiles only the kernel."""
-    return njit(h.py_func)
+    return njit(getattr(h, "py_func", h))
 
 
 @helper

@@ -60,11 +60,29 @@ def test_zeroed_arrays():
 
 
 def test_entry_is_the_helpers_code_callable_from_python():
-    """A helper has no Python wrapper; its `entry` is one kernel (memoised) of the same function, with the
-    shared flags."""
-    assert zeros2.targetoptions.get("no_cpython_wrapper") and not entry(zeros2).targetoptions.get("no_cpython_wrapper")
+    """A helper has no Python wrapper (a call from Python raises, naming `entry`); its `entry` is one kernel
+    (memoised) of the same function, with the shared flags."""
+    with pytest.raises(TypeError, match=r"entry\(zeros2\)"):
+        zeros2(3)
     assert entry(zeros2) is entry(zeros2) and entry(zeros2).py_func is zeros2.py_func
     assert {k: entry(zeros2).targetoptions.get(k) for k in _FLAGS} == _FLAGS
+
+
+def test_helpers_and_kernels_share_the_library_functions():
+    """numba compiles a library function (np.empty, min, ...) once per argument types *and caller flags*: a
+    helper's typing sees the kernels' flags, so a kernel and a helper allocating alike compile np.empty once
+    (a helper made with numba's own `no_cpython_wrapper` flag compiled it a second time)."""
+    code = """
+import numba
+import numpy as np
+from auv_hunt_env.jit import _FLAGS, helper
+h = {helper}(lambda n: np.empty((n, 2)))
+k = numba.njit(**_FLAGS)(lambda n: h(n).shape[0] + np.empty((n, 2)).shape[0])
+assert k(3) == 6
+"""
+    ours = run_profile(code.format(helper="helper"))["signatures"]["numba library functions"]
+    flagged = run_profile(code.format(helper="numba.njit(no_cpython_wrapper=True, **_FLAGS)"))["signatures"]
+    assert ours < flagged["numba library functions"]
 
 
 def test_limits_off_means_no_limits_bundle():
