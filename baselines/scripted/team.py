@@ -211,8 +211,9 @@ class ScriptedTeam:
         self.goal = np.where(keep, self.goal, -1)
         need = who & (self.goal < 0)
         if need.any():
-            cost = _distances(view.pos, self.cell_centres) if searching is None else searching
-            self.goal = _explore_assign(self.goal, need, cost, cand, self.banned_until, t, self.params.goal_exclusion)
+            cost = _BY_DISTANCE if searching is None else searching
+            self.goal = _explore_assign(self.goal, need, cost, view.pos, self.cell_centres, cand, self.banned_until, t,
+                                        self.params.goal_exclusion)
         out = np.full((len(self.goal), 2), np.nan)
         sel = who & (self.goal >= 0)
         out[sel] = self.cell_centres[self.goal[sel]]
@@ -294,6 +295,8 @@ class ScriptedTeam:
 
 # kernels ---------------------------------------------------------------------------------------
 
+_BY_DISTANCE = np.empty((0, 0))  # `_explore_assign`'s cost: the distance to the cells
+
 
 @njit
 def _mark_seen(cell_seen, centres, pos, reach, time):
@@ -308,28 +311,24 @@ def _mark_seen(cell_seen, centres, pos, reach, time):
 
 
 @njit
-def _distances(pos, centres):
-    """(A, C) distance of each position (A, 2) to each cell centre (C, 2)."""
-    A, C = len(pos), len(centres)
-    d = np.empty((A, C))
-    for i in range(A):
-        for c in range(C):
-            d[i, c] = math.sqrt((pos[i, 0] - centres[c, 0]) ** 2 + (pos[i, 1] - centres[c, 1]) ** 2)
-    return d
-
-
-@njit
-def _explore_assign(goal, need, cost, cand, banned_until, time, exclusive):
+def _explore_assign(goal, need, cost, pos, centres, cand, banned_until, time, exclusive):
     """New goal cells (A,) for the AUVs in `need` (see `ScriptedTeam.explore_goals`): the cheapest
-    allowed cell (`cand` and not banned) by `cost` (A, C) (the distance, or the drift-aware search's cost);
+    allowed cell (`cand` and not banned) by `cost` (A, C) (the drift-aware search's cost; `_BY_DISTANCE`: the
+    distance from `pos` (A, 2) to the cell `centres` (C, 2));
     `exclusive`: one at a time, cheapest pair first, cells others head for cost 1e6 more (so they are taken
     only when nothing else is left)."""
-    A, C = cost.shape
+    A, C = banned_until.shape
+    by_distance = cost.shape[0] == 0
     goal = goal.copy()
     d = np.empty((A, C))
     for i in range(A):
         for c in range(C):
-            d[i, c] = cost[i, c] if cand[c] and banned_until[i, c] <= time else np.inf
+            if not (cand[c] and banned_until[i, c] <= time):
+                d[i, c] = np.inf
+            elif by_distance:
+                d[i, c] = math.sqrt((pos[i, 0] - centres[c, 0]) ** 2 + (pos[i, 1] - centres[c, 1]) ** 2)
+            else:
+                d[i, c] = cost[i, c]
     if not exclusive:
         for i in range(A):
             if need[i]:
