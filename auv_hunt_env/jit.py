@@ -21,9 +21,15 @@ that run pays for every kernel, every signature and every numba library function
   indexing or array expressions (`np.flatnonzero(a & b)`, `a[mask]`, `1.0 - w / c`): plain loops;
 - no literal `0` as the argument of another kernel (`n = 0; ...; f(a, n)` compiles `f` for
   `Literal[int](0)` and again for `int64`): start such counters as `np.int64(0)`;
-- no C-callable wrapper (`no_cfunc_wrapper`): nothing takes a kernel's address; and a function only
-  kernels call is a `helper`: no Python wrapper (its unboxing code is a good part of a small kernel's
-  compile) and no cache entry of its own (its callers' cache entries hold its code). A small function of
+- no C-callable wrapper (`no_cfunc_wrapper`): nothing takes a kernel's address; and a function that only
+  kernels call in a run is a `helper`: no Python wrapper (its unboxing code is a good part of a small
+  kernel's compile), no cache entry of its own (its callers' cache entries hold its code) and no machine
+  code of its own (numba links a callee's optimised code into each caller, which compiles it to machine
+  code; the callee's own would never run). A helper compiles with the kernels' flags (the wrapper is
+  dropped at lowering, after typing), so the library functions it uses are the kernels' ones. Python calls
+  a helper's code through `entry(h)`, a kernel of its own; a function Python calls in the same runs as
+  kernels do stays a kernel (`targets.target_demands`, `fields._clip_norm`), or it would compile twice.
+  A small function of
   scalars called from several places (`targets._unit2`, `fields.unit_xy`, `rules.sort_prefix`) is a
   `helper`, not `inline`: numba's inlining runs the untyped pipeline again at every call site, which cost
   more than compiling it once; `inline` is left to functions of arrays and bundles called at one place
