@@ -23,10 +23,9 @@ that run pays for every kernel, every signature and every numba library function
   `Literal[int](0)` and again for `int64`): start such counters as `np.int64(0)`;
 - no C-callable wrapper (`no_cfunc_wrapper`): nothing takes a kernel's address; and a function that only
   kernels call in a run is a `helper`: no Python wrapper (its unboxing code is a good part of a small
-  kernel's compile), no cache entry of its own (its callers' cache entries hold its code) and no machine
-  code of its own (numba links a callee's optimised code into each caller, which compiles it to machine
-  code; the callee's own would never run). A helper compiles with the kernels' flags (the wrapper is
-  dropped at lowering, after typing), so the library functions it uses are the kernels' ones. Python calls
+  kernel's compile) and no cache entry of its own (its callers' cache entries hold its code). A helper
+  compiles with the kernels' flags (the wrapper is dropped after typing, `_NoPythonWrapper`), so the
+  library functions it uses are the kernels' ones. Python calls
   a helper's code through `entry(h)`, a kernel of its own; a function Python calls in the same runs as
   kernels do stays a kernel (`targets.target_demands`, `fields._clip_norm`), or it would compile twice.
   A small function of
@@ -44,12 +43,10 @@ import functools
 
 import numba
 import numpy as np
-from numba import _dynfunc
-from numba.core.codegen import JITCodeLibrary
-from numba.core.compiler import CompilerBase, DefaultPassBuilder, _LowerResult
-from numba.core.compiler_machinery import register_pass
+from numba.core.compiler import CompilerBase, DefaultPassBuilder
+from numba.core.compiler_machinery import AnalysisPass, register_pass
 from numba.core.registry import CPUDispatcher
-from numba.core.typed_passes import NativeLowering
+from numba.core.typed_passes import AnnotateTypes
 
 __all__ = ["njit", "helper", "inline", "entry", "zeros2", "falses"]
 
@@ -60,48 +57,27 @@ njit = functools.partial(numba.njit, cache=True, **_FLAGS)
 
 
 
-@register_pass(mutates_CFG=True, analysis_only=False)
-class _HelperLowering(NativeLowering):
-    """numba's lowering for a helper: no Python wrapper, and no machine code of its own (as numba does for
-    its internal subroutines): numba links a callee's optimised code into every caller, which compiles it,
-    so the helper's own machine code would never run. The flags are set only now, after typing, so the
-    library functions its typing compiled saw the kernels' flags (numba keys them by the caller's flags)."""
+@register_pass(mutates_CFG=False, analysis_only=True)
+class _NoPythonWrapper(AnalysisPass):
+    """Lower without the Python wrapper: set after typing, so the library functions the function's typing
+    compiled saw the kernels' flags (numba keys them by the caller's flags, `no_cpython_wrapper` included)."""
 
-    _name = "auv_hunt_helper_lowering"
+    _name = "auv_hunt_no_python_wrapper"
+
+    def __init__(self):
+        AnalysisPass.__init__(self)
 
     def run_pass(self, state):
         state.flags.no_cpython_wrapper = True
-        state.flags.no_compile = True
-        if state.library is None:
-            state.library = _HelperLibrary(state.targetctx.codegen(), state.func_id.func_qualname)
-            state.library.enable_object_caching()
-        NativeLowering.run_pass(self, state)
-        cr, library = state.cr, state.library
-        # what NativeLowering does for a compiled function, without the machine code: a function object
-        # (no address; `_HelperDispatcher` refuses Python calls) under which callers find the code to link
-        cfunc = _dynfunc.make_function(cr.fndesc.lookup_module(), cr.fndesc.qualname.split(".")[-1],
-                                       "a helper of kernels", 0, cr.env, (library,))
-        state.targetctx.insert_user_function(cfunc, cr.fndesc, [library])
-        state.reload_init.extend(library._reload_init)
-        state.cr = _LowerResult(cr.fndesc, cr.call_helper, cfunc=cfunc, env=cr.env)
-        return True
-
-
-class _HelperLibrary(JITCodeLibrary):
-    """A helper's code library: optimised (for linking into its callers) but not compiled to machine code."""
-
-    def _finalize_final_module(self):
-        self._finalize_dynamic_globals()
-        self._verify_declare_only_symbols()
-        self._finalized = True
+        return False
 
 
 class _HelperCompiler(CompilerBase):
-    """numba's nopython pipeline with `_HelperLowering` for its lowering."""
+    """numba's nopython pipeline with `_NoPythonWrapper` before the lowering."""
 
     def define_pipelines(self):
         pm = DefaultPassBuilder.define_nopython_pipeline(self.state)
-        pm.passes = [(_HelperLowering if cls is NativeLowering else cls, desc) for cls, desc in pm.passes]
+        pm.add_pass_after(_NoPythonWrapper, AnnotateTypes)
         pm.finalize()
         return [pm]
 
@@ -122,7 +98,6 @@ def helper(func):
         return func
     return _HelperDispatcher(py_func=func, locals={}, targetoptions={"nopython": True, **_FLAGS},
                              pipeline_class=_HelperCompiler)
-
 
 inline = functools.partial(njit, inline="always")
 """A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own: for a

@@ -64,8 +64,8 @@ def capture_step(cfg: HuntConfig, auv_pos, working, target_pos, free, hold, d2=N
         d = auv_pos[None, :, :] - target_pos[:, None, :]  # (T, A, 2)
         d2 = (d * d).sum(axis=2)
     new_hold, caught = np.array(hold, np.int64), np.zeros(len(target_pos), bool)
-    entry(_capture)(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count, cfg.capture_hold_steps,
-             new_hold, caught)
+    entry(_capture)(d2, working, free, target_pos, auv_pos, cfg.capture_radius ** 2, cfg.capture_count,
+                    cfg.capture_hold_steps, new_hold, caught)
     return new_hold, caught
 
 

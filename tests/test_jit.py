@@ -68,15 +68,6 @@ def test_entry_is_the_helpers_code_callable_from_python():
     assert {k: entry(zeros2).targetoptions.get(k) for k in _FLAGS} == _FLAGS
 
 
-def test_compile_profile_counts_a_helpers_lowering_as_lowering():
-    """A helper is lowered by `jit._HelperLowering`, not by numba's `native_lowering`: the profile still puts that
-    time under lowering."""
-    p = run_profile("import numpy as np\nfrom baselines.scripted.team import _stuck\n"
-                    "_stuck(np.zeros((3, 2)), np.ones((3, 2)), np.zeros((3, 2)), np.ones(3, bool), 0.1, 0.0)\n")
-    assert p["signatures"]["auv_hunt_env.jit.falses"] == 1  # the helper _stuck calls
-    assert p["exclusive"]["auv_hunt_env.jit.falses"]["lowering"] > 0  # (numba's lowering pass never runs for it)
-
-
 def test_helpers_and_kernels_share_the_library_functions():
     """numba compiles a library function (np.empty, min, ...) once per argument types *and caller flags*: a
     helper's typing sees the kernels' flags, so a kernel and a helper allocating alike compile np.empty once

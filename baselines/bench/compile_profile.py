@@ -13,7 +13,7 @@ profiles with profiles, and the plain cold-start times with `scripts/bench_env.p
 Attribution: numba broadcasts `numba:compile` around each function's compile (nested for the functions a
 kernel calls), `numba:run_pass` around each compiler pass and `numba:llvm_lock` around every call into
 LLVM. Each slice of CPU time goes to the innermost function being compiled and the innermost pass:
-`typing` (nopython_type_inference), `lowering` (native_lowering or a helper's, the numba IR to LLVM IR translation),
+`typing` (nopython_type_inference), `lowering` (native_lowering, the numba IR to LLVM IR translation),
 `llvm` (LLVM's optimisation and machine code, wherever it runs) and `other` (numba's other passes).
 """
 
@@ -47,9 +47,6 @@ def profile(code: str) -> dict:
     returns the totals and the per-function and per-kernel CPU seconds (see the module docstring)."""
     from numba.core import event
 
-    from auv_hunt_env.jit import _HelperLowering
-
-    pass_part = {**_PASS_PART, _HelperLowering._name: "lowering"}  # a helper's lowering is lowering too
     t0, c0 = time.perf_counter(), time.process_time()
     exclusive: dict[str, dict[str, float]] = defaultdict(lambda: dict.fromkeys(PARTS, 0.0))
     inclusive: dict[str, float] = defaultdict(float)
@@ -66,7 +63,7 @@ def profile(code: str) -> dict:
             fn = next((n for k, n, _ in reversed(self.stack) if k == "compile"), None)
             if fn is not None:
                 pss = next((n for k, n, _ in reversed(self.stack) if k == "pass"), "")
-                part = "llvm" if self.in_llvm else pass_part.get(pss, "other")
+                part = "llvm" if self.in_llvm else _PASS_PART.get(pss, "other")
                 exclusive[fn][part] += now - self.last
             self.last = now
 
