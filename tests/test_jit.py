@@ -18,7 +18,7 @@ import baselines
 import baselines.scripted
 from auv_hunt_env import HuntConfig
 from auv_hunt_env.geometry import Sonar, SonarData
-from auv_hunt_env.jit import _FLAGS, falses, zeros2
+from auv_hunt_env.jit import _FLAGS, entry, falses, zeros2
 from auv_hunt_env.limits import SensorLimits
 from auv_hunt_env.sensing import TeamKnowledge, ray_directions
 from baselines.bench.compile_profile import PARTS, run_profile
@@ -53,10 +53,36 @@ def test_every_kernel_compiles_with_the_shared_flags():
 
 
 def test_zeroed_arrays():
-    z, f = zeros2(3), falses(4)
+    z, f = entry(zeros2)(3), entry(falses)(4)
     assert z.shape == (3, 2) and z.dtype == np.float64 and not z.any() and not np.signbit(z).any()
     assert f.shape == (4,) and f.dtype == np.bool_ and not f.any()
-    assert zeros2(0).shape == (0, 2) and falses(0).shape == (0,)
+    assert entry(zeros2)(0).shape == (0, 2) and entry(falses)(0).shape == (0,)
+
+
+def test_entry_is_the_helpers_code_callable_from_python():
+    """A helper has no Python wrapper (a call from Python raises, naming `entry`); its `entry` is one kernel
+    (memoised) of the same function, with the shared flags."""
+    with pytest.raises(TypeError, match=r"entry\(zeros2\)"):
+        zeros2(3)
+    assert entry(zeros2) is entry(zeros2) and entry(zeros2).py_func is zeros2.py_func
+    assert {k: entry(zeros2).targetoptions.get(k) for k in _FLAGS} == _FLAGS
+
+
+def test_helpers_and_kernels_share_the_library_functions():
+    """numba compiles a library function (np.empty, min, ...) once per argument types *and caller flags*: a
+    helper's typing sees the kernels' flags, so a kernel and a helper allocating alike compile np.empty once
+    (a helper made with numba's own `no_cpython_wrapper` flag compiled it a second time)."""
+    code = """
+import numba
+import numpy as np
+from auv_hunt_env.jit import _FLAGS, helper
+h = {helper}(lambda n: np.empty((n, 2)))
+k = numba.njit(**_FLAGS)(lambda n: h(n).shape[0] + np.empty((n, 2)).shape[0])
+assert k(3) == 6
+"""
+    ours = run_profile(code.format(helper="helper"))["signatures"]["numba library functions"]
+    flagged = run_profile(code.format(helper="numba.njit(no_cpython_wrapper=True, **_FLAGS)"))["signatures"]
+    assert ours < flagged["numba library functions"]
 
 
 def test_limits_off_means_no_limits_bundle():
@@ -118,7 +144,7 @@ def test_bundle_fields_are_checked():
 def test_compile_profile_attributes_the_first_compile():
     """A new process with an empty cache compiles `zeros2` once: the profile names it, with its time split into
     the four parts, and the numba library functions it pulls in (np.empty) on their own row."""
-    p = run_profile("from auv_hunt_env.jit import zeros2\nzeros2(3)\nzeros2(5)\n")
+    p = run_profile("from auv_hunt_env.jit import entry, zeros2\nentry(zeros2)(3)\nentry(zeros2)(5)\n")
     assert set(p["inclusive"]) == {"auv_hunt_env.jit.zeros2"}
     assert p["signatures"]["auv_hunt_env.jit.zeros2"] == 1
     assert "numba library functions" in p["exclusive"]
@@ -127,6 +153,18 @@ def test_compile_profile_attributes_the_first_compile():
     total = sum(sum(v.values()) for v in p["exclusive"].values())
     assert total == pytest.approx(p["compile_s"]) and p["compile_s"] <= p["cpu_s"]
     assert p["inclusive"]["auv_hunt_env.jit.zeros2"] == pytest.approx(total, rel=0.05)
+
+
+@pytest.mark.parametrize("workload", ["env", "ipf_comparison"])
+def test_first_run_compiles_each_function_once(workload):
+    """A first run compiles each of our functions for one signature: a kernel Python calls as well as kernels
+    is one `njit` kernel, not a helper plus its `entry` (that would compile it twice)."""
+    from baselines.bench.speed import COLD
+
+    p = run_profile(COLD[workload])
+    ours = {k: n for k, n in p["signatures"].items() if k != "numba library functions"}
+    assert "auv_hunt_env.perception._perceive" in ours
+    assert {k: n for k, n in ours.items() if n != 1} == {}
 
 
 def test_compile_flags_are_numba_options():
