@@ -5,10 +5,13 @@ the curriculum `auv_hunt_env.CURRICULUM` (cur1_open50 ... cur5_comparison), one 
         --demo-episodes 30 --dagger-rounds 2 --timesteps 3000000
     ... same command again (or with --resume): continues where it stopped (every phase is checkpointed)
     python scripts/train_curriculum.py --out models/NAME --no-imitation ...   PPO from scratch through the curriculum
+    models/ppo_pursuers_comparison.zip: --features (baselines.sb3.features) --teacher MARKOV_IPF ..., the exact
+    command in models/README.md
 
 Phases (each skipped when its output exists, so rerunning the command resumes):
   1. demos    NAME_demos/STAGE.npz: IPF episodes of each stage, seeds 100000 + 1000 k + e, in --workers processes
-  2. bc       NAME_bc.pth (+ NAME_bc.json: arch, losses): cloned policy (SB3 MlpPolicy or sb3-contrib LSTM)
+  2. bc       NAME_bc.pth (+ NAME_bc.json: arch, losses): cloned policy (SB3 MlpPolicy or sb3-contrib LSTM);
+              evaluated on the last stage after BC and after each DAgger round (NAME_imitation.png)
   3. dagger   NAME_demos/dagger_R.npz, NAME_bc.pth retrained: the learner drives (collision="penalty"), IPF in
               shadow mode labels every step (fed the learner's trajectory)
   4. ppo      NAME.zip / NAME.json / NAME_curve.png: PPO (RecurrentPPO with --recurrent) from the cloned
@@ -108,6 +111,8 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--resume", action="store_true", help="(the default behaviour: finished phases are skipped)")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
+    if a.demo_stride < 1:
+        ap.error(f"--demo-stride must be an integer >= 1, got {a.demo_stride}")
 
     import numpy as np
     import torch
@@ -145,6 +150,9 @@ def main(argv: list[str] | None = None) -> int:
         plot_imitation(log["phases"], stem.with_name(stem.name + "_imitation.png"), stages[-1])
         print(f"[{phase} eval] {log['phases'][phase]['eval']}", flush=True)
     final_cfg = auv_hunt_env.make_scenario(stages[-1])
+    sizes = sorted({auv_hunt_env.make_scenario(name).area_size for name in stages})
+    if a.features and len(sizes) > 1:
+        ap.error(f"--features needs --stages of one area size (its features are in metres), got {sizes} m")
     policy = None
     if not a.no_imitation:
         demo_dir = stem.with_name(stem.name + "_demos")

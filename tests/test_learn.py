@@ -386,3 +386,18 @@ def test_thin_keeps_every_nth_step_and_every_step_near_an_obstacle():
     assert I.thin(demos, 1, slice(2, 6), 20.0)["step"].tolist() == list(range(n))
     with pytest.raises(ValueError, match="stride must be >= 1"):
         I.thin(demos, 0, slice(2, 6), 20.0)
+
+
+def test_train_curriculum_refuses_bad_options_before_any_work(tmp_path, capsys):
+    import importlib.util
+
+    spec = importlib.util.spec_from_file_location("train_curriculum", "scripts/train_curriculum.py")
+    mod = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(mod)
+    out = str(tmp_path / "m")
+    for argv, msg in ((["--demo-stride", "0"], "--demo-stride must be an integer >= 1, got 0"),
+                      (["--features"], "--features needs --stages of one area size")):
+        with pytest.raises(SystemExit):
+            mod.main(["--out", out, *argv])
+        assert msg in capsys.readouterr().err
+    assert not list(tmp_path.glob("m_*"))  # no demonstrations, no log
