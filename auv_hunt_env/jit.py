@@ -56,7 +56,6 @@ njit = functools.partial(numba.njit, cache=True, **_FLAGS)
 """A kernel: cached, without the GIL, NumPy's error model, without a C-callable wrapper."""
 
 
-
 @register_pass(mutates_CFG=False, analysis_only=True)
 class _NoPythonWrapper(AnalysisPass):
     """Lower without the Python wrapper: set after typing, so the library functions the function's typing
@@ -64,7 +63,7 @@ class _NoPythonWrapper(AnalysisPass):
 
     _name = "auv_hunt_no_python_wrapper"
 
-    def __init__(self):
+    def __init__(self):  # numba's passes declare __init__ abstract
         AnalysisPass.__init__(self)
 
     def run_pass(self, state):
@@ -98,6 +97,7 @@ def helper(func):
         return func
     return _HelperDispatcher(py_func=func, locals={}, targetoptions={"nopython": True, **_FLAGS},
                              pipeline_class=_HelperCompiler)
+
 
 inline = functools.partial(njit, inline="always")
 """A small helper of kernels, compiled inside each caller (numba inlines it) rather than on its own: for a

@@ -33,7 +33,9 @@ def _save_npz(path: Path, demos: dict) -> None:
     import numpy as np
 
     tmp = path.with_name(path.name + ".tmp.npz")
-    arrays = {k: demos[k] for k in ("obs", "act", "agent", "step", "reward", "done", "episode")}
+    from baselines.sb3.imitation import ARRAYS
+
+    arrays = {k: demos[k] for k in ARRAYS}
     np.savez(tmp, **arrays, seeds=np.asarray(demos["seeds"]),
              stats=np.asarray(json.dumps(demos["stats"])))
     os.replace(tmp, path)
@@ -43,7 +45,9 @@ def _load_npz(path: Path) -> dict:
     import numpy as np
 
     z = np.load(path, allow_pickle=False)
-    d = {k: z[k] for k in ("obs", "act", "agent", "step", "reward", "done", "episode")}
+    from baselines.sb3.imitation import ARRAYS
+
+    d = {k: z[k] for k in ARRAYS}
     d["seeds"] = z["seeds"].tolist()
     d["stats"] = json.loads(str(z["stats"]))
     return d
@@ -120,7 +124,7 @@ def main(argv: list[str] | None = None) -> int:
     import auv_hunt_env
     from baselines.bench.atomic import write_json
     from baselines.sb3 import imitation as I
-    from baselines.sb3.curriculum import EVAL_SEED, train_curriculum
+    from baselines.sb3.curriculum import EVAL_SEED, extractor_kwargs, train_curriculum
     from baselines.sb3.policy import evaluate, model_paths
 
     torch.set_num_threads(1)
@@ -150,9 +154,11 @@ def main(argv: list[str] | None = None) -> int:
         plot_imitation(log["phases"], stem.with_name(stem.name + "_imitation.png"), stages[-1])
         print(f"[{phase} eval] {log['phases'][phase]['eval']}", flush=True)
     final_cfg = auv_hunt_env.make_scenario(stages[-1])
-    sizes = sorted({auv_hunt_env.make_scenario(name).area_size for name in stages})
-    if a.features and len(sizes) > 1:
-        ap.error(f"--features needs --stages of one area size (its features are in metres), got {sizes} m")
+    if a.features:
+        try:
+            extractor_kwargs(stages)
+        except ValueError as e:
+            ap.error(f"--features: {e}")
     policy = None
     if not a.no_imitation:
         demo_dir = stem.with_name(stem.name + "_demos")

@@ -396,7 +396,8 @@ def test_train_curriculum_refuses_bad_options_before_any_work(tmp_path, capsys):
     spec.loader.exec_module(mod)
     out = str(tmp_path / "m")
     for argv, msg in ((["--demo-stride", "0"], "--demo-stride must be an integer >= 1, got 0"),
-                      (["--features"], "--features needs --stages of one area size")):
+                      (["--features"], "--features: stages: the feature extractor needs one area size, got "
+                                       "[50.0, 70.0, 90.0, 120.0] m")):
         with pytest.raises(SystemExit):
             mod.main(["--out", out, *argv])
         assert msg in capsys.readouterr().err

@@ -28,7 +28,7 @@ from .policy import LearnedPolicy, evaluate, model_paths
 from .training import config_to_json
 from .vec_env import make_vec_env
 
-__all__ = ["train_curriculum", "curriculum_algo", "plot_curriculum", "stage_success", "EVAL_SEED"]
+__all__ = ["train_curriculum", "extractor_kwargs", "curriculum_algo", "plot_curriculum", "stage_success", "EVAL_SEED"]
 
 EVAL_SEED = 10_000  # evaluation seeds during training (disjoint from the benchmark's and the demos')
 
@@ -63,6 +63,18 @@ def _ppo_kwargs(n_slots: int, fine_tune: bool) -> dict[str, Any]:
     return kw
 
 
+def extractor_kwargs(stages: tuple[str, ...]) -> dict[str, Any]:
+    """The policy kwargs of the `features.HuntFeatures` extractor for `stages`; its features are in metres, so
+    the stages must share one area size (ValueError otherwise)."""
+    from .features import HuntFeatures, layout_kwargs
+
+    sizes = sorted({auv_hunt_env.make_scenario(name).area_size for name in stages})
+    if len(sizes) > 1:
+        raise ValueError(f"stages: the feature extractor needs one area size, got {sizes} m")
+    return {"features_extractor_class": HuntFeatures,
+            "features_extractor_kwargs": layout_kwargs(auv_hunt_env.make_scenario(stages[0]))}
+
+
 def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM, timesteps: int = 2_000_000,
                      stage_timesteps: int = 500_000, advance_at: float = 0.7, eval_every: int = 50_000,
                      eval_episodes: int = 10, seed: int = 0, slots: int = 24, recurrent: bool = False,
@@ -82,15 +94,7 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                 eval_every=eval_every, eval_episodes=eval_episodes, seed=seed, slots=slots, recurrent=recurrent,
                 algo="recurrent_ppo" if recurrent else "ppo", net_arch=list(net_arch), init=init_policy is not None,
                 features=features)
-    extractor = {}
-    if features:
-        from .features import HuntFeatures, layout_kwargs
-
-        sizes = {auv_hunt_env.make_scenario(name).area_size for name in stages}
-        if len(sizes) > 1:
-            raise ValueError(f"stages: the feature extractor needs one area size, got {sorted(sizes)} m")
-        extractor = {"features_extractor_class": HuntFeatures,
-                     "features_extractor_kwargs": layout_kwargs(auv_hunt_env.make_scenario(stages[0]))}
+    extractor = extractor_kwargs(stages) if features else {}
     state: dict[str, Any] = {"stage": 0, "stage_start": 0, "history": [], "wall_time_s": 0.0}
     model = None
     if resume and zip_path.exists() and json_path.exists():

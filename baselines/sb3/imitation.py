@@ -35,6 +35,8 @@ __all__ = ["MarkovTeacher", "MARKOV_IPF", "make_teacher", "collect", "new_policy
            "bc_train", "thin", "discounted_returns", "DEMO_SEED"]
 
 DEMO_SEED = 100_000
+STEP_ARRAYS = ("obs", "act", "agent", "step", "reward", "done")  # one row per agent-step
+ARRAYS = STEP_ARRAYS + ("episode",)  # a demonstration set's arrays (beside its `stats` and `seeds` lists)
 
 
 class MarkovTeacher:
@@ -89,7 +91,7 @@ def _episode(args: tuple) -> dict[str, np.ndarray]:
     obs, _ = env.reset(seed=seed)
     teacher.reset(seed=seed)
     names = list(env.possible_agents)
-    rows: dict[str, list] = {k: [] for k in ("obs", "act", "agent", "step", "reward", "done")}
+    rows: dict[str, list] = {k: [] for k in STEP_ARRAYS}
     step = 0
     starts = np.ones(len(names), bool)
     while env.agents:
@@ -151,8 +153,7 @@ def collect(stage: Any, episodes: int, seed: int = DEMO_SEED, workers: int = 2, 
 
 
 def _concat(res: list[dict]) -> dict[str, Any]:
-    out: dict[str, Any] = {k: np.concatenate([r[k] for r in res]) for k in ("obs", "act", "agent", "step", "reward",
-                                                                             "done")}
+    out: dict[str, Any] = {k: np.concatenate([r[k] for r in res]) for k in STEP_ARRAYS}
     out["episode"] = np.concatenate([np.full(len(r["obs"]), e, np.int32) for e, r in enumerate(res)])
     out["stats"] = [r["stats"] for r in res]
     out["seeds"] = [r["seed"] for r in res]
@@ -167,7 +168,7 @@ def merge(*sets: dict[str, Any]) -> dict[str, Any]:
     for s in sets:
         eps.append(s["episode"] + base)
         base += int(s["episode"].max()) + 1 if len(s["episode"]) else 0
-    for k in ("obs", "act", "agent", "step", "reward", "done"):
+    for k in STEP_ARRAYS:
         out[k] = np.concatenate([s[k] for s in sets])
     out["episode"] = np.concatenate(eps)
     out["stats"] = [x for s in sets for x in s["stats"]]
@@ -183,8 +184,7 @@ def thin(demos: dict[str, Any], stride: int, sonar: slice, sonar_range: float, n
         raise ValueError(f"stride must be >= 1, got {stride}")
     near = demos["obs"][:, sonar].min(1) * sonar_range < near_m
     keep = (demos["step"] % stride == 0) | near
-    out = {k: v[keep] for k, v in demos.items() if k in ("obs", "act", "agent", "step", "reward", "done", "episode")}
-    return out | {"stats": demos["stats"], "seeds": demos["seeds"]}
+    return {k: demos[k][keep] for k in ARRAYS} | {"stats": demos["stats"], "seeds": demos["seeds"]}
 
 
 def discounted_returns(demos: dict[str, Any], gamma: float = 0.99) -> np.ndarray:

@@ -125,10 +125,9 @@ def _net(meta: dict, algo: str, path: Path) -> dict:
     if algo == "recurrent_ppo":  # sb3-contrib's LSTM options: plain ints / bools, checked
         for k, typ in LSTM_KEYS.items():
             if k in net:
-                v = net[k]
-                if type(v) is not typ or (typ is int and not 0 < v <= 65536):
-                    raise _bad(path, f"policy.{k} must be a {typ.__name__}, got {v!r}")
-                out[k] = v
+                if not _plain(net[k], typ):
+                    raise _bad(path, f"policy.{k} must be a {typ.__name__}, got {net[k]!r}")
+                out[k] = net[k]
     return out
 
 
@@ -151,12 +150,12 @@ def _extractor(block: Any, path: Path) -> tuple[type, dict]:
 
 
 def _plain(v: Any, typ: type) -> bool:
-    """`v` is a json value of type `typ`: a bool, a finite number, or an int in [1, 4096]."""
+    """`v` is a json value of type `typ`: a bool, a finite number, or an int in [1, 65536] (a size)."""
     if typ is bool:
         return isinstance(v, bool)
     if typ is float:
         return isinstance(v, (int, float)) and not isinstance(v, bool) and math.isfinite(v)
-    return type(v) is int and 0 < v <= 4096
+    return type(v) is int and 0 < v <= 65536
 
 
 def _weights(zip_path: Path) -> dict:
