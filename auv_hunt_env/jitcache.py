@@ -1,4 +1,5 @@
-"""A corrupt numba cache of this project's kernels repairs itself instead of crashing mid-episode.
+"""numba's cache of this project's kernels: a corrupt one repairs itself instead of crashing mid-episode, and
+the first compile in a process says what the wait is.
 
 numba keeps compiled kernels in `__pycache__` (`*.nbi` index, `*.nbc` data; pickles). A torn or damaged
 file made the first call of a kernel raise `EOFError` / `UnpicklingError` with no hint. `install()` wraps
@@ -6,20 +7,36 @@ numba's `Cache.load_overload` so that, for kernels under the folders in `ROOTS` 
 baselines), such a failure deletes that kernel's cache files, warns naming the folder and recompiles; if the
 files cannot be deleted it raises a `RuntimeError` naming the folder to delete. Other numba users are
 untouched.
+
+The first run on a machine (an empty or stale cache) compiles the kernels: several seconds at the first
+`reset()`, more at a scripted team's first `act()`. `install()` also registers a numba compile listener that
+warns once per process (`CompileNotice`, a `UserWarning`: silence it with
+`warnings.filterwarnings("ignore", category=auv_hunt_env.jitcache.CompileNotice)`) when the first of this
+project's kernels starts compiling. A warm run compiles nothing and says nothing.
 """
 
 from __future__ import annotations
 
+import sys
 import warnings
 from pathlib import Path
 
-__all__ = ["ROOTS", "install", "CorruptCacheWarning"]
+__all__ = ["ROOTS", "install", "CorruptCacheWarning", "CompileNotice"]
 
 ROOTS: list[Path] = [Path(__file__).resolve().parent, Path(__file__).resolve().parents[1] / "baselines"]
 
 
 class CorruptCacheWarning(RuntimeWarning):
     """A damaged numba cache file was deleted and the kernel recompiled."""
+
+
+class CompileNotice(UserWarning):
+    """The first of this project's numba kernels is being compiled in this process (see the module docstring)."""
+
+
+NOTICE = ("auv_hunt_env: compiling the numba kernels for this machine (first run only: seconds for the env, "
+          "more for a scripted team; later runs load them from numba's cache)")
+_PACKAGES = ("auv_hunt_env.", "baselines.")
 
 
 def _ours(cache_path: str) -> bool:
@@ -32,8 +49,37 @@ def _files(cache) -> list[Path]:
     return [index, *index.parent.glob(f"{cache._impl.filename_base}.*.nbc")]
 
 
+def _caller_level() -> int:
+    """`warnings.warn`'s stacklevel of the frame that called into this project (the user's call)."""
+    frame, level, outermost = sys._getframe(2), 2, 2  # the warn call's caller, seen from the warn call
+    while frame is not None:
+        if _ours(frame.f_code.co_filename):
+            outermost = level
+        frame, level = frame.f_back, level + 1
+    return outermost + 1
+
+
+def _notice_on_first_compile() -> None:
+    """Register the listener that warns `NOTICE` at the first compile of one of our kernels in this process."""
+    from numba.core import event
+
+    class FirstCompile(event.Listener):
+        said = False
+
+        def on_start(self, ev):
+            f = getattr(ev.data["dispatcher"], "py_func", None)
+            if not self.said and getattr(f, "__module__", "").startswith(_PACKAGES):
+                self.said = True
+                warnings.warn(NOTICE, CompileNotice, stacklevel=_caller_level())
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", FirstCompile())
+
+
 def install() -> None:
-    """Wrap numba's cache loading once per process (idempotent)."""
+    """Wrap numba's cache loading and register the first-compile notice, once per process (idempotent)."""
     from numba.core import caching
 
     original = caching.Cache.load_overload
@@ -59,3 +105,4 @@ def install() -> None:
 
     load_overload._auv_hunt_guard = True
     caching.Cache.load_overload = load_overload
+    _notice_on_first_compile()

@@ -261,6 +261,15 @@ def test_render_episode_stages_and_gif(tmp_path):
         render_episode.main(["--scenario", "nosuch", "--out", str(png)])
 
 
+def test_figure_titles_upper_case_only_the_policy_name():
+    from baselines.bench.render import shown_label
+    from baselines.bench.spec import PolicySpec
+
+    assert shown_label(PolicySpec("ipf", label="ipf[sonar_memory=False]")) == "IPF[sonar_memory=False]"
+    assert shown_label(PolicySpec("ppo", label="ppo:ppo_pursuers_comparison@1a2b3c4d")) == \
+        "PPO:ppo_pursuers_comparison@1a2b3c4d"
+
+
 def test_episodes_are_paired_same_layout_and_starts():
     runner.init_worker("comparison", {"max_cycles": 3})
     a = runner.run_job((PolicySpec("random", None, "random"), 7, True))

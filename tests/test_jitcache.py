@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import pickle
+import re
 import shutil
 import subprocess
 import sys
@@ -56,10 +57,14 @@ def test_a_second_run_compiles_nothing(tmp_path):
         "event.register('numba:compile', L())\nimport auv_hunt_env",
     ).replace('"one_target", max_cycles=5', "max_cycles=100")
     env = {"PYTHONPATH": str(ROOT), "PATH": "/usr/bin:/bin", "NUMBA_CACHE_DIR": str(tmp_path)}
-    counts = []
+    counts, notices = [], []
     for _ in range(2):
         run = subprocess.run([sys.executable, "-c", count], cwd=tmp_path, capture_output=True, text=True, env=env,
                              timeout=600)
         assert run.returncode == 0, run.stderr[-2000:]
         counts.append(int(run.stdout.split()[-1]))
+        notices.append([line for line in run.stderr.splitlines() if "CompileNotice" in line])
     assert counts[0] > 0 and counts[1] == 0, counts
+    # the first run says once why it waits, at the user's line (the reset); the warm run says nothing
+    assert len(notices[0]) == 1 and re.match(r"<string>:\d+: CompileNotice: auv_hunt_env: compiling", notices[0][0])
+    assert notices[1] == []

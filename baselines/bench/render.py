@@ -87,6 +87,11 @@ def write_gif(frames: list[np.ndarray], path: str, size: int, max_frames: int, f
     atomic.write_bytes(path, buf.getvalue())
 
 
+def shown_label(spec) -> str:
+    """A policy's label for a figure title: its name upper-cased (IPF, PPO), parameters and model file as given."""
+    return spec.name.upper() + spec.label[len(spec.name):] if spec.label.startswith(spec.name) else spec.label
+
+
 def main(argv=None, prog: str = "render_episode.py") -> dict:
     from baselines.bench import figures, record_episode
 
@@ -94,8 +99,8 @@ def main(argv=None, prog: str = "render_episode.py") -> dict:
     ep = record_episode(a.scenario, spec, a.seed, overrides, gif_every=a.every if a.gif else None,
                         targets=a.targets_spec)
     st = ep["record"]
-    vs = f" vs targets {a.targets_spec.label}" if a.targets_spec is not None else ""
-    title = (f"{a.scenario}, {spec.label.upper()}{vs}, seed {a.seed}: "
+    vs = f" vs targets {shown_label(a.targets_spec)}" if a.targets_spec is not None else ""
+    title = (f"{a.scenario}, {shown_label(spec)}{vs}, seed {a.seed}: "
              f"{'success' if st['success'] else 'failure'} at {st['hunting_time_s']:.0f} s, "
              f"path {st['total_path_length_m']:.0f} m")
     figures.stages_figure(ep["stages"], ep["events"], ep["dt"], a.out, title=title)
