@@ -21,7 +21,7 @@ import sys
 import warnings
 from pathlib import Path
 
-__all__ = ["ROOTS", "install", "CorruptCacheWarning", "CompileNotice"]
+__all__ = ["ROOTS", "install", "compiling", "CorruptCacheWarning", "CompileNotice"]
 
 ROOTS: list[Path] = [Path(__file__).resolve().parent, Path(__file__).resolve().parents[1] / "baselines"]
 
@@ -35,7 +35,8 @@ class CompileNotice(UserWarning):
 
 
 NOTICE = ("auv_hunt_env: compiling the numba kernels for this machine (first run only: seconds for the env, "
-          "more for a scripted team; later runs load them from numba's cache)")
+          "more for a scripted team; later runs load them from numba's cache; `auv-hunt warmup` compiles them "
+          "ahead of a run)")
 _PACKAGES = ("auv_hunt_env.", "baselines.")
 
 
@@ -47,6 +48,13 @@ def _ours(cache_path: str) -> bool:
 def _files(cache) -> list[Path]:
     index = Path(cache._cache_file._index_path)
     return [index, *index.parent.glob(f"{cache._impl.filename_base}.*.nbc")]
+
+
+def compiling(ev) -> str | None:
+    """The qualified name of this project's function a `numba:compile` event `ev` compiles, else None."""
+    f = getattr(ev.data["dispatcher"], "py_func", None)
+    name = f"{getattr(f, '__module__', '')}.{getattr(f, '__qualname__', '')}"
+    return name if name.startswith(_PACKAGES) else None
 
 
 def _caller_level() -> int:
@@ -67,8 +75,7 @@ def _notice_on_first_compile() -> None:
         said = False
 
         def on_start(self, ev):
-            f = getattr(ev.data["dispatcher"], "py_func", None)
-            if not self.said and getattr(f, "__module__", "").startswith(_PACKAGES):
+            if not self.said and compiling(ev):
                 self.said = True
                 warnings.warn(NOTICE, CompileNotice, stacklevel=_caller_level())
 

@@ -4,6 +4,7 @@
     auv-hunt train --team pursuers ...       = python scripts/train.py ...          (baselines.train.main)
     auv-hunt render --out fig.png ...        = python scripts/render_episode.py ... (baselines.bench.render.main)
     auv-hunt bench-env --runs 5 ...          = python scripts/bench_env.py ...      (baselines.bench.speed.main)
+    auv-hunt warmup [--policies ipf,pf]      compile the kernels into numba's cache ahead of a run (baselines.warmup)
 
 `auv-hunt SUBCOMMAND --help` lists every flag. Each subcommand's module is imported only when it runs, so
 `auv-hunt --help` needs nothing beyond the core install. Also `python -m baselines ...`.
@@ -24,6 +25,7 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "render": ("baselines.bench.render", "main", "paper-style figure of one episode at its stages, optionally a GIF"),
     "bench-env": ("baselines.bench.speed", "main",
                   "env steps/s against its floor and MPE2, AEC cycles/s, cold compile, install size"),
+    "warmup": ("baselines.warmup", "main", "compile the numba kernels into numba's cache ahead of a run"),
 }
 
 
