@@ -140,7 +140,7 @@ class Sonar:
         range; 0 for an origin inside an obstacle or outside the area. origins (P, 2), circles (C, 3)."""
         out = np.empty((len(origins), len(self.dirs)))
         entry(cast_rays)(np.ascontiguousarray(origins, float), np.ascontiguousarray(circles, float).reshape(-1, 3),
-               self.kernel_data, out)
+                         self.kernel_data, out)
         return out
 
 

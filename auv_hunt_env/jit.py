@@ -25,10 +25,9 @@ that run pays for every kernel, every signature and every numba library function
   kernels call in a run is a `helper`: no Python wrapper (its unboxing code is a good part of a small
   kernel's compile) and no cache entry of its own (its callers' cache entries hold its code). A helper
   compiles with the kernels' flags (the wrapper is dropped after typing, `_NoPythonWrapper`), so the
-  library functions it uses are the kernels' ones. Python calls
-  a helper's code through `entry(h)`, a kernel of its own; a function Python calls in the same runs as
-  kernels do stays a kernel (`targets.target_demands`, `fields._clip_norm`), or it would compile twice.
-  A small function of
+  library functions it uses are the kernels' ones. Python calls a helper's code through `entry(h)`, a
+  kernel of its own; a function Python calls in the same runs as kernels do stays a kernel
+  (`targets.target_demands`, `fields._clip_norm`), or it would compile twice. A small function of
   scalars called from several places (`targets._unit2`, `fields.unit_xy`, `rules.sort_prefix`) is a
   `helper`, not `inline`: numba's inlining runs the untyped pipeline again at every call site, which cost
   more than compiling it once; `inline` is left to functions of arrays and bundles called at one place

@@ -21,7 +21,7 @@ import sys
 import warnings
 from pathlib import Path
 
-__all__ = ["ROOTS", "install", "compiling", "CorruptCacheWarning", "CompileNotice"]
+__all__ = ["ROOTS", "install", "on_compile", "CorruptCacheWarning", "CompileNotice"]
 
 ROOTS: list[Path] = [Path(__file__).resolve().parent, Path(__file__).resolve().parents[1] / "baselines"]
 
@@ -50,11 +50,22 @@ def _files(cache) -> list[Path]:
     return [index, *index.parent.glob(f"{cache._impl.filename_base}.*.nbc")]
 
 
-def compiling(ev) -> str | None:
-    """The qualified name of this project's function a `numba:compile` event `ev` compiles, else None."""
-    f = getattr(ev.data["dispatcher"], "py_func", None)
-    name = f"{getattr(f, '__module__', '')}.{getattr(f, '__qualname__', '')}"
-    return name if name.startswith(_PACKAGES) else None
+def on_compile(callback) -> None:
+    """Call `callback(name)` with the qualified name of each of this project's functions numba starts to
+    compile in this process (a `numba:compile` listener; a cache hit compiles nothing)."""
+    from numba.core import event
+
+    class Listener(event.Listener):
+        def on_start(self, ev):
+            f = getattr(ev.data["dispatcher"], "py_func", None)
+            name = f"{getattr(f, '__module__', '')}.{getattr(f, '__qualname__', '')}"
+            if name.startswith(_PACKAGES):
+                callback(name)
+
+        def on_end(self, ev):
+            pass
+
+    event.register("numba:compile", Listener())
 
 
 def _caller_level() -> int:
@@ -68,21 +79,16 @@ def _caller_level() -> int:
 
 
 def _notice_on_first_compile() -> None:
-    """Register the listener that warns `NOTICE` at the first compile of one of our kernels in this process."""
-    from numba.core import event
+    """Warn `NOTICE` at the first compile of one of our functions in this process."""
+    said = False
 
-    class FirstCompile(event.Listener):
-        said = False
+    def notice(name: str) -> None:
+        nonlocal said
+        if not said:
+            said = True
+            warnings.warn(NOTICE, CompileNotice, stacklevel=_caller_level())
 
-        def on_start(self, ev):
-            if not self.said and compiling(ev):
-                self.said = True
-                warnings.warn(NOTICE, CompileNotice, stacklevel=_caller_level())
-
-        def on_end(self, ev):
-            pass
-
-    event.register("numba:compile", FirstCompile())
+    on_compile(notice)
 
 
 def install() -> None:

@@ -19,7 +19,7 @@ import time
 from pathlib import Path
 
 import auv_hunt_env
-from auv_hunt_env.jitcache import compiling
+from auv_hunt_env.jitcache import on_compile
 
 from . import make, run_episode
 from .bench.spec import DEFAULT_POLICIES
@@ -29,27 +29,10 @@ __all__ = ["SCRIPTED", "main", "warm"]
 SCRIPTED = ("ipf", "ipf_current", "pf", "pf_greedy", "pso", "chase", "random")  # no model file to load
 
 
-def _counter() -> list:
-    """A list that numba's compile events fill with each of this project's functions as it starts compiling."""
-    from numba.core import event
-
-    compiled: list = []
-
-    class Count(event.Listener):
-        def on_start(self, ev):
-            if name := compiling(ev):
-                compiled.append(name)
-
-        def on_end(self, ev):
-            pass
-
-    event.register("numba:compile", Count())
-    return compiled
-
-
 def warm(scenarios: list[str], policies: list[str], episodes: int, report=print) -> int:
     """Play the episodes (see the module docstring); returns how many functions they compiled."""
-    compiled = _counter()
+    compiled: list[str] = []
+    on_compile(compiled.append)
     for scenario in scenarios:
         for name in policies:
             t, before = time.perf_counter(), len(compiled)

@@ -141,6 +141,7 @@ def main(argv: list[str] | None = None) -> int:
         write_json(log_path, log)
 
     stages = tuple(a.stages.split(",")) if a.stages else auv_hunt_env.CURRICULUM
+    final_cfg = auv_hunt_env.make_scenario(stages[-1])
 
     def phase_eval(phase: str) -> None:
         """The clone's team on the last stage right after `phase`; redraws NAME_imitation.png."""
@@ -153,7 +154,7 @@ def main(argv: list[str] | None = None) -> int:
         save_log()
         plot_imitation(log["phases"], stem.with_name(stem.name + "_imitation.png"), stages[-1])
         print(f"[{phase} eval] {log['phases'][phase]['eval']}", flush=True)
-    final_cfg = auv_hunt_env.make_scenario(stages[-1])
+
     if a.features:
         try:
             extractor_kwargs(stages)

@@ -13,7 +13,7 @@ torch = pytest.importorskip("torch")
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
 from auv_hunt_env import ObservationLayout  # noqa: E402
-from baselines.sb3.features import HuntFeatures, layout_kwargs  # noqa: E402
+from baselines.sb3.features import HuntFeatures, layout_kwargs, policy_kwargs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -120,12 +120,11 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
     cfg = auv_hunt_env.make_scenario("cur5_comparison", max_cycles=20)
     venv = make_vec_env(cfg, n_envs=1)
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, seed=0, device="cpu",
-                policy_kwargs=dict(net_arch=[8], features_extractor_class=HuntFeatures,
-                                   features_extractor_kwargs=layout_kwargs(cfg))).learn(32)
+                policy_kwargs=dict(net_arch=[8], **policy_kwargs(cfg))).learn(32)
     model.save(tmp_path / "m.zip")
     meta = {"config": config_to_json(venv.config), "policy": network_json(model.policy),
             "train": {"algo": "ppo", "team": "pursuers"}}
-    assert meta["policy"]["features_extractor"]["name"] == "hunt_features"
+    assert meta["policy"]["features_extractor"] == {"name": "hunt_features", "kwargs": layout_kwargs(cfg)}
     (tmp_path / "m.json").write_text(json.dumps(meta))
     safe = LearnedPolicy.load(tmp_path / "m.zip")
     obs = venv.reset()

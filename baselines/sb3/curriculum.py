@@ -66,13 +66,12 @@ def _ppo_kwargs(n_slots: int, fine_tune: bool) -> dict[str, Any]:
 def extractor_kwargs(stages: tuple[str, ...]) -> dict[str, Any]:
     """The policy kwargs of the `features.HuntFeatures` extractor for `stages`; its features are in metres, so
     the stages must share one area size (ValueError otherwise)."""
-    from .features import HuntFeatures, layout_kwargs
+    from .features import policy_kwargs
 
     sizes = sorted({auv_hunt_env.make_scenario(name).area_size for name in stages})
     if len(sizes) > 1:
         raise ValueError(f"stages: the feature extractor needs one area size, got {sizes} m")
-    return {"features_extractor_class": HuntFeatures,
-            "features_extractor_kwargs": layout_kwargs(auv_hunt_env.make_scenario(stages[0]))}
+    return policy_kwargs(auv_hunt_env.make_scenario(stages[0]))
 
 
 def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM, timesteps: int = 2_000_000,

@@ -32,7 +32,7 @@ from stable_baselines3.common.torch_layers import BaseFeaturesExtractor
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 
-__all__ = ["HuntFeatures", "layout_kwargs", "FEATURE_EXTRACTORS"]
+__all__ = ["HuntFeatures", "layout_kwargs", "policy_kwargs", "FEATURE_EXTRACTORS"]
 
 _SCALES_M = (10.0, 30.0, 80.0)
 _CLIP_M = 30.0
@@ -46,6 +46,11 @@ def layout_kwargs(cfg: HuntConfig) -> dict[str, Any]:
     return {"area_size": float(cfg.area_size), "sonar_range": float(cfg.sensing_range), "n_rays": int(cfg.n_rays),
             "max_targets": int(lay.max_targets), "max_auvs": int(lay.max_auvs), "map_cells": int(cfg.map_cells),
             "padded": bool(lay.padded)}
+
+
+def policy_kwargs(cfg: HuntConfig) -> dict[str, Any]:
+    """The SB3 `policy_kwargs` that put `HuntFeatures` for the pursuers of `cfg` in front of the MLP."""
+    return {"features_extractor_class": HuntFeatures, "features_extractor_kwargs": layout_kwargs(cfg)}
 
 
 def _unit(v: torch.Tensor, d: torch.Tensor) -> torch.Tensor:
@@ -69,6 +74,8 @@ class HuntFeatures(BaseFeaturesExtractor):
 
     def __init__(self, observation_space: spaces.Box, area_size: float, sonar_range: float, n_rays: int,
                  max_targets: int, max_auvs: int, map_cells: int, padded: bool):
+        self._json = dict(area_size=float(area_size), sonar_range=float(sonar_range), n_rays=n_rays,
+                          max_targets=max_targets, max_auvs=max_auvs, map_cells=map_cells, padded=padded)
         self.size, self.sonar_range, self.n_rays, self.cells = float(area_size), float(sonar_range), n_rays, map_cells
         self.n_t, self.n_m, self.padded = max_targets, max_auvs - 1, padded
         self.t_width, self.m_width = 7 + padded, 5 + padded  # the `present` column of a padded table
@@ -91,8 +98,8 @@ class HuntFeatures(BaseFeaturesExtractor):
                              persistent=False)
 
     def json_kwargs(self) -> dict[str, Any]:
-        return {"area_size": self.size, "sonar_range": self.sonar_range, "n_rays": self.n_rays,
-                "max_targets": self.n_t, "max_auvs": self.n_m + 1, "map_cells": self.cells, "padded": self.padded}
+        """The keyword arguments it was built with (plain numbers; the model json's `features_extractor`)."""
+        return dict(self._json)
 
     def forward(self, obs: torch.Tensor) -> torch.Tensor:
         b = obs.shape[0]

@@ -219,9 +219,9 @@ def new_policy(cfg: Any, recurrent: bool = False, net_arch: tuple[int, ...] = (2
     torch.manual_seed(seed)
     kw: dict[str, Any] = {"net_arch": dict(pi=list(net_arch), vf=list(net_arch))}
     if features:
-        from .features import HuntFeatures, layout_kwargs
+        from .features import policy_kwargs
 
-        kw |= {"features_extractor_class": HuntFeatures, "features_extractor_kwargs": layout_kwargs(cfg)}
+        kw |= policy_kwargs(cfg)
     if recurrent:
         from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 

@@ -191,7 +191,7 @@ def dispersion_descent(pos: np.ndarray, delta: float, mu: float, sigma: float, h
                        scale: float) -> np.ndarray:
     """(m, 2) -d(1/max(H_D, FLOOR))/d(p_i / scale) for each AUV, zero unless delta < mu."""
     return entry(_dispersion_descent)(f64(pos), float(delta), float(mu), float(sigma), float(h_d), float(diagonal),
-                               float(scale))
+                                      float(scale))
 
 
 @helper
@@ -285,7 +285,7 @@ def district_descent(pos: np.ndarray, area: float, unexplored: np.ndarray, n_dis
     """(m, 2) finite-difference descent of 1/H_DD w.r.t. each AUV's position (units of `scale`, default the
     area side): toward the district whose entry lowers 1/H_DD most per unit distance to its centre."""
     return entry(_district_descent)(f64(pos), float(area), f64(unexplored), math.isqrt(n_districts), int(n_districts),
-                             float(area if scale is None else scale))
+                                    float(area if scale is None else scale))
 
 
 @helper

@@ -79,7 +79,7 @@ def sonar_repulsion(sonar: np.ndarray, dirs: np.ndarray, body_radius: float, d1:
     (so the field's minimum stays at a goal near an obstacle), plus the factor's own pull toward the goal
     is left to the attraction term (it is zero beyond d1 of the goal)."""
     return entry(_sonar_repulsion)(f64(sonar), f64(dirs), float(body_radius), float(d1), float(eta),
-                            _shaped(goal_dist, (len(sonar),)), float(n))
+                                   _shaped(goal_dist, (len(sonar),)), float(n))
 
 
 @helper
@@ -139,7 +139,7 @@ def safety_filter(vel: np.ndarray, pos: np.ndarray, points: np.ndarray, valid: n
     max(0, (clearance - margin) / tau), clearance = distance - body (P, Q). Projects the worst violation
     away, `iterations` times."""
     return entry(_safety_filter)(f64(vel), f64(pos), f64(points), np.asarray(valid, bool),
-                          _shaped(body, np.shape(valid)), float(margin), float(tau), int(iterations))
+                                 _shaped(body, np.shape(valid)), float(margin), float(tau), int(iterations))
 
 
 @helper

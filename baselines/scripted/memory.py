@@ -35,7 +35,7 @@ class ObstacleMemory:
         """Remembered points within a square window of half-side `reach` around each position:
         (P, W, 2) points and (P, W) valid mask."""
         return entry(_window)(self.seen, self.point, self.cell, self.n, self.ttl, np.asarray(pos, float),
-                       self._cells(reach), time)
+                              self._cells(reach), time)
 
     def valid_near(self, point: np.ndarray, reach: float, time: float) -> np.ndarray:
         """(Q, 2) the valid remembered points in the window of half-side `reach` around one `point` (2,)."""
