@@ -74,8 +74,7 @@ def plot_imitation(phases: dict, path: Path, stage: str) -> None:
     """Eval success of the clone after BC and after each DAgger round, against its training samples."""
     from baselines.bench.figures import success_curve_figure
 
-    done = [(p["samples"], p["eval"]["success_rate"]) for name, p in phases.items()
-            if (name == "bc" or "/" not in name and name.startswith("dagger")) and "eval" in p]
+    done = [(p["samples"], p["eval"]["success_rate"]) for p in phases.values() if "eval" in p]  # bc, daggerR
     xs, ys = zip(*done) if done else ((), ())
     success_curve_figure([(xs, ys, "o-", {"label": "BC, then one point per DAgger round"})], path,
                          f"{path.stem}: the clone on {stage}", "training samples (teacher labels)",
@@ -241,10 +240,15 @@ def main(argv: list[str] | None = None) -> int:
         if "bc_eval" not in log:
             from baselines.sb3.policy import LearnedPolicy
 
+            # on the last stage, the clone's last phase (the weights in NAME_bc.pth) was evaluated already
+            rounds = log.get("dagger_done", -1)
+            last = log["phases"].get(f"dagger{rounds}" if rounds >= 0 else "bc", {})
             res = {}
             for st in dict.fromkeys((stages[0], stages[-1])):
-                res[st] = evaluate(auv_hunt_env.make_scenario(st), "pursuers", LearnedPolicy(policy),
-                                   episodes=a.eval_episodes, seed=EVAL_SEED)
+                same = st == stages[-1] and last.get("eval", {}).get("episodes") == a.eval_episodes
+                res[st] = last["eval"] if same else evaluate(
+                    auv_hunt_env.make_scenario(st), "pursuers", LearnedPolicy(policy), episodes=a.eval_episodes,
+                    seed=EVAL_SEED)
             log["bc_eval"] = res
             save_log()
             print(f"[bc eval] {res}", flush=True)

@@ -108,6 +108,15 @@ def test_wrong_observation_size_is_refused():
         HuntFeatures(env.observation_space("auv_0"), **layout_kwargs(auv_hunt_env.make_scenario("cur5_comparison")))
 
 
+def test_new_policy_builds_the_extractor_for_a_scenario_name():
+    from baselines.sb3 import imitation as I
+
+    cfg = auv_hunt_env.make_scenario("cur5_comparison")
+    policy = I.new_policy("cur5_comparison", net_arch=(8,), features=True)
+    assert isinstance(policy.features_extractor, HuntFeatures)
+    assert policy.features_extractor.json_kwargs() == layout_kwargs(cfg)
+
+
 def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
     """A model with the extractor round-trips through the weights-only loader; a json naming an unknown
     extractor or odd kwargs is refused by field."""

@@ -117,8 +117,8 @@ class HuntFeatures(BaseFeaturesExtractor):
         m_vel = torch.gather(mates[..., 3:5], 1, pairs)
         # teammate k's offset to target j (target minus teammate), (B, T, M, 2)
         mt = (t_rel[:, :, None, :] - m_rel[:, None, :, :]) * (active[:, :, None, None] * m_valid[:, None, :, None])
-        targets = self._targets(tgt, t_rel, active, mt, m_valid)
         m_d, mt_d = m_rel.norm(dim=-1), mt.norm(dim=-1)
+        targets = self._targets(tgt, t_rel, active, mt, mt_d, m_valid)
         teammates = torch.cat([m_valid[..., None], m_vel, _clip(m_rel, _CLIP_M), _unit(m_rel, m_d),
                                _far(m_d)[..., None], torch.exp(-m_d / 3.0)[..., None],
                                torch.exp(-m_d / 10.0)[..., None],
@@ -129,10 +129,11 @@ class HuntFeatures(BaseFeaturesExtractor):
                                 self._map(obs, pos_m, m_rel, m_valid)], -1)
 
     @staticmethod
-    def _targets(tgt: torch.Tensor, t_rel: torch.Tensor, active: torch.Tensor, mt: torch.Tensor,
+    def _targets(tgt: torch.Tensor, t_rel: torch.Tensor, active: torch.Tensor, mt: torch.Tensor, mt_d: torch.Tensor,
                  m_valid: torch.Tensor) -> torch.Tensor:
-        """(B, T, 17): flags, age, velocity, offset, and the teammates around each active target."""
-        t_d, mt_d = t_rel.norm(dim=-1), mt.norm(dim=-1)
+        """(B, T, 17): flags, age, velocity, offset, and the teammates around each active target (`mt`: the
+        teammates' offsets to the targets, (B, T, M, 2), `mt_d` their norms)."""
+        t_d = t_rel.norm(dim=-1)
         pair = active[:, :, None] * m_valid[:, None, :]
         nearer = (pair * torch.sigmoid(t_d[:, :, None] - mt_d)).sum(-1)  # soft count, 1 m transition
         within = (pair * torch.sigmoid(10.0 - mt_d)).sum(-1)

@@ -221,7 +221,7 @@ def new_policy(cfg: Any, recurrent: bool = False, net_arch: tuple[int, ...] = (2
     if features:
         from .features import policy_kwargs
 
-        kw |= policy_kwargs(cfg)
+        kw |= policy_kwargs(env.config)
     if recurrent:
         from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy
 
