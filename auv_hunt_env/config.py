@@ -46,6 +46,7 @@ class MovingCircle:
 
 
 CURRENTS = ("none", "uniform", "vortex", "shear")
+CAPTURE_RULES = ("surround", "hull")
 COLLISIONS = ("fail", "penalty")
 ACTION_TYPES = ("continuous", "discrete")
 LEARNERS = ("pursuers", "targets", "all")
@@ -102,6 +103,9 @@ class HuntConfig:
     capture_radius: float = 5.0
     capture_count: int = 4
     capture_hold_steps: int = 3
+    # "surround": walls, obstacles and broken AUVs close bearings within capture_wall_radius (SPEC 4); "hull": AUVs only
+    capture_rule: str = "surround"
+    capture_wall_radius: float = 1.5  # m: surface points this close to a target's centre cover their bearing
     collision: str = "fail"
     max_cycles: int = 4000  # control steps; T_max = max_cycles * dt (2000 s)
     breakdowns: tuple[tuple[int, float], ...] = ()  # scheduled (auv index, time s)
@@ -314,6 +318,8 @@ def _validate(c: HuntConfig) -> None:
     _real("capture_radius", c.capture_radius, 0.1, c.area_size)
     _int("capture_count", c.capture_count, 1, 64)
     _int("capture_hold_steps", c.capture_hold_steps, 1, 1000)
+    _choice("capture_rule", c.capture_rule, CAPTURE_RULES)
+    _real("capture_wall_radius", c.capture_wall_radius, 0.0, c.area_size / 2)
     _choice("collision", c.collision, COLLISIONS)
     _int("max_cycles", c.max_cycles, 1, 10_000_000)
     _real("breakdown_rate", c.breakdown_rate, 0.0, 1.0)

@@ -312,6 +312,7 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
             "captures": int((~w.target_free).sum()),
             "breakdowns": int(self.n_breakdowns),
             "coverage": float(self.explored.coverage),
+            "pinned_fraction": self.perception.pinned_fraction,
         }
 
     # observations and rewards ---------------------------------------------------

@@ -4,9 +4,11 @@ ENV_DOC = """Multi-AUV cooperative target hunting in a 2-D surface-water area (p
 
     A team of AUVs searches a walled square area with obstacles for evading
     targets and must surround each one with at least `capture_count` working
-    AUVs. Reproduces the setting of "Multi-AUV Cooperative Target Hunting Based
-    on Improved Potential Field in a Surface-Water Environment", Applied Sciences 8(6) 973
-    (2018); see docs/spec.md for the precise reading.
+    AUVs within `capture_radius` (`capture_rule="surround"`, the default: the
+    walls, obstacles and broken AUVs within `capture_wall_radius` of the target
+    close the surround too; `"hull"`: the AUVs alone). Reproduces the setting
+    of "Multi-AUV Cooperative Target Hunting Based on Improved Potential Field
+    in a Surface-Water Environment", Applied Sciences 8(6) 973 (2018); see docs/spec.md for the precise reading.
 
     ## Agents
     `learners="pursuers"` (default): agents `auv_0..auv_{n-1}`, targets run the
@@ -60,7 +62,9 @@ ENV_DOC = """Multi-AUV cooperative target hunting in a 2-D surface-water area (p
     obstacle; so is a caught target when targets are agents. Truncated for all
     after `max_cycles` steps. At the end every agent's `infos` holds
     `episode`: success, hunting_time_s, steps, total_path_length_m,
-    collisions, captures, breakdowns, coverage, and the agent's return `r`
+    collisions, captures, breakdowns, coverage, pinned_fraction (the mean
+    over targets of the fraction of their free steps spent within
+    `capture_wall_radius` of a surface), and the agent's return `r`
     and length `l` as Stable-Baselines3's Monitor reports them.
 
     ## Arguments

@@ -52,14 +52,15 @@ class PerceptionDataType(types.StructRef):
 
 class PerceptionData(KernelData):
     """`_perceive`'s bundle: `n_auvs`, `comm_range` (m, inf: one group), the capture rule
-    (`capture_radius2` m^2, `capture_count`, `capture_hold_steps`), `Perception`'s arrays (`rays`,
-    `rel`, `d2`, `groups`, `previous_groups`, `hold`, `new_found`, `caught`) and the bundles of the
+    (`capture_radius2` m^2, `capture_count`, `capture_hold_steps`, `capture_surround`,
+    `capture_wall_radius` m), `Perception`'s arrays (`rays`, `rel`, `d2`, `groups`, `previous_groups`,
+    `hold`, `new_found`, `caught`, `target_steps`) and the bundles of the
     modules it chains: `sonar` (`SonarData`), `knowledge` (`KnowledgeData`), `explored` (`MapData`),
     `fill` (`ObservationFill`), `targets` (`TargetData`)."""
 
-    FIELDS = ("n_auvs", "comm_range", "capture_radius2", "capture_count", "capture_hold_steps", "rays", "rel", "d2",
-              "groups", "previous_groups", "hold", "new_found", "caught", "sonar", "knowledge", "explored", "fill",
-              "targets")
+    FIELDS = ("n_auvs", "comm_range", "capture_radius2", "capture_count", "capture_hold_steps", "capture_surround",
+              "capture_wall_radius", "rays", "rel", "d2", "groups", "previous_groups", "hold", "new_found", "caught",
+              "target_steps", "sonar", "knowledge", "explored", "fill", "targets")
 
 
 make_perception_data = constructor(PerceptionData, PerceptionDataType)
@@ -91,7 +92,9 @@ class Perception:
     target minus AUV, `d2` (T, A) squared distances, `groups` (A,)
     communication groups (and `previous_groups`), `hold` (T,) capture hold
     counts, `new_found` and `caught` (T,) the targets newly found and newly
-    caught. `observations` (A, size) float32 is a fresh array each run.
+    caught, `target_steps` (2, T) each target's free steps and, of those, its
+    pinned steps (centre within `capture_wall_radius` of a surface).
+    `observations` (A, size) float32 is a fresh array each run.
     With the built-in `targets`, a run also plans their next demands
     (`TargetBehaviour.planned`) when no random draw comes before them.
     """
@@ -107,13 +110,15 @@ class Perception:
         self.groups, self.previous_groups = np.zeros(n, np.int64), np.zeros(n, np.int64)
         self.hold = np.zeros(t, np.int64)
         self.new_found, self.caught = np.zeros(t, bool), np.zeros(t, bool)
+        self.target_steps = np.zeros((2, t), np.int64)
         self.observations = np.zeros((n, layout.size), np.float32)
         self._base_shape = (n, layout.base.size)  # the kernel fills the unpadded layout; `layout.pad` pads it
         own = dict(
             n_auvs=n, comm_range=self.comm_range, capture_radius2=float(cfg.capture_radius ** 2),
-            capture_count=int(cfg.capture_count), capture_hold_steps=int(cfg.capture_hold_steps), rays=self.rays,
-            rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups, hold=self.hold,
-            new_found=self.new_found, caught=self.caught)
+            capture_count=int(cfg.capture_count), capture_hold_steps=int(cfg.capture_hold_steps),
+            capture_surround=cfg.capture_rule == "surround", capture_wall_radius=float(cfg.capture_wall_radius),
+            rays=self.rays, rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups,
+            hold=self.hold, new_found=self.new_found, caught=self.caught, target_steps=self.target_steps)
         own = tuple(own[k] for k in _OWN)
         fields = (sonar.kernel_fields, knowledge.kernel_fields, explored.kernel_fields, layout.base.fill_fields(),
                   targets.kernel_fields if targets is not None else idle_target_fields())
@@ -131,6 +136,14 @@ class Perception:
         self._limits = self.limits.kernel_data  # a `LimitsData`, or None: no limit is on, none of their code compiled
         self._delayed = self.limits.kernel_data if delay_steps(cfg) > 0 else None  # the delay ring of shared info
         self._seen = explored.coarse_views()  # (n_views or 1, map cells): the coarse map each AUV's observation shows
+
+    @property
+    def pinned_fraction(self) -> float:
+        """The mean over targets with a free step of the fraction of their free steps spent pinned (centre within
+        `capture_wall_radius` of a wall, obstacle or broken AUV); 0.0 before any."""
+        free, pinned = self.target_steps
+        seen = free > 0
+        return float((pinned[seen] / free[seen]).mean()) if seen.any() else 0.0
 
     def run(self, world, capture: bool = True) -> tuple[int, int, int]:
         """Perceive `world` at its current time; returns the numbers of newly
@@ -181,7 +194,8 @@ def _perceive(p, comm_range, views, seen, limits, delayed, pos, vel, moving, cir
     sense_targets(d2, working, target_pos, vel[n_auvs:], time, groups, p.knowledge, new_found, limits)
     if capture:
         n_caught = _capture(d2, working, free_targets, target_pos, auv_pos, p.capture_radius2, p.capture_count,
-                            p.capture_hold_steps, hold, caught)
+                            p.capture_hold_steps, p.capture_surround, p.capture_wall_radius, p.sonar.size, circles,
+                            p.sonar.edges, hold, caught, p.target_steps)
     else:
         for j in range(n_targets):
             hold[j], caught[j] = 0, False

@@ -16,7 +16,7 @@ from pettingzoo.utils.wrappers import BaseParallelWrapper
 __all__ = ["FlatEpisodeInfos", "EPISODE_KEYS"]
 
 EPISODE_KEYS = ("success", "hunting_time_s", "steps", "total_path_length_m", "collisions", "captures",
-                "breakdowns", "coverage")
+                "breakdowns", "coverage", "pinned_fraction")
 
 
 class FlatEpisodeInfos(BaseParallelWrapper):

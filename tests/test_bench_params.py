@@ -109,7 +109,7 @@ def test_ablation_run_writes_table_and_figure(tmp_path):
 
 def _rec(seed, success, path, t):
     return {"seed": seed, "success": success, "path_length_m": path, "hunting_time_s": t, "steps": 10,
-            "collisions": 0, "captures": int(success)}
+            "collisions": 0, "captures": int(success), "pinned_fraction": 0.0}
 
 
 def test_bootstrap_ci_on_known_data():

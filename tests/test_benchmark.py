@@ -177,7 +177,7 @@ def test_ray_backend_without_ray_names_the_install(tmp_path, monkeypatch):
 
 def _rec(seed, success, path, t):
     return {"seed": seed, "success": success, "path_length_m": path, "hunting_time_s": t, "steps": int(t * 2),
-            "collisions": 0, "captures": int(success), "act_us": 1.0, "env_us": 2.0}
+            "collisions": 0, "captures": int(success), "pinned_fraction": 0.0, "act_us": 1.0, "env_us": 2.0}
 
 
 def test_summary_statistics_exact():

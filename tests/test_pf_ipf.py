@@ -67,8 +67,8 @@ def _feed(h, x):
         h.update(repr(x).encode())
 
 
-def _digest(name, scenario, seed, steps=1500):
-    env = auv_hunt_env.parallel_env(scenario)
+def _digest(name, scenario, seed, steps=1500, **overrides):
+    env = auv_hunt_env.parallel_env(scenario, **overrides)
     h = hashlib.sha256()
     obs, _ = env.reset(seed=seed)
     team = baselines.make(name, config=env.config)
@@ -83,14 +83,14 @@ def _digest(name, scenario, seed, steps=1500):
         obs, rew, term, trunc, infos = env.step(acts)
         _feed(h, [obs, rew, term, trunc, {a: infos[a].get("reward_terms") for a in infos}])
         n += 1
-    _feed(h, env.episode_stats())
+    _feed(h, {k: v for k, v in env.episode_stats().items() if k != "pinned_fraction"})  # a later metric
     return h.hexdigest()[:16], n
 
 
 @pytest.mark.parametrize("seed,want", [(0, "1090a32fe68951e8"), (7, "03de620a486a344c")])
 def test_pf_greedy_is_the_old_pf(seed, want):
-    """The digests of the old `pf` on main (tools/digests_main.txt, `pf seed=...`)."""
-    assert _digest("pf_greedy", "comparison", seed) == (want, 1500)
+    """The digests of the old `pf` on main (tools/digests_main.txt, `pf seed=...`), under the capture rule of then."""
+    assert _digest("pf_greedy", "comparison", seed, capture_rule="hull") == (want, 1500)
 
 
 def test_switches_are_validated_and_each_changes_decisions():

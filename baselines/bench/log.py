@@ -26,7 +26,8 @@ __all__ = ["PARTIAL", "RECORD_KEYS", "seal", "log_path", "read", "load", "has_ep
 PARTIAL = "partial.jsonl"
 RECORD_KEYS: dict[str, type] = {
     "policy": str, "seed": int, "success": bool, "path_length_m": float, "hunting_time_s": float, "steps": int,
-    "collisions": int, "captures": int, "breakdowns": int, "coverage": float, "act_us": float, "env_us": float,
+    "collisions": int, "captures": int, "breakdowns": int, "coverage": float, "pinned_fraction": float,
+    "act_us": float, "env_us": float,
 }
 
 

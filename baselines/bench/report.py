@@ -86,18 +86,21 @@ def format_table(results: dict) -> str:
     ref = wil["reference"]
     has_all = any("all_episodes" in s for s in pol.values())
     t_max = next((s["all_episodes"]["t_max_s"] for s in pol.values() if "all_episodes" in s), None)
+    pinned = results.get("targets", "built-in") != "built-in"  # learned targets: show how much they hug surfaces
     lines = [
-        f"Scenario `{results['scenario']}`, {results['episodes']} paired episodes per policy "
+        f"Scenario `{results['scenario']}`, capture rule `{results.get('capture_rule', 'hull')}`, "
+        f"{results['episodes']} paired episodes per policy "
         f"(seeds {results['seed']}..{results['seed'] + results['episodes'] - 1}); "
         "mean ± std over successful episodes" + (
             " [95% bootstrap interval]; *all episodes*: mean over every episode, a failure counted at "
             f"T_max = {t_max:g} s with its path length at the episode's end [95% bootstrap interval]; "
             "Wilcoxon signed-rank tests paired by seed." if has_all and t_max is not None else "."),
         "",
-        f"| policy | success | path length (m) | hunting time (s) | n success | Wilcoxon p vs {ref} (path / time) "
+        "| policy | success | path length (m) | hunting time (s) | n success | "
+        + ("pinned fraction | " if pinned else "") + f"Wilcoxon p vs {ref} (path / time) "
         + ("| path, all episodes (m) | time, all episodes (s) | Wilcoxon p, all episodes " if has_all else "")
         + "| paper path (m) | paper time (s) | paper success |",
-        "|---|---|---|---|---|---|" + ("---|---|---|" if has_all else "") + "---|---|---|",
+        "|---|---|---|---|---|---|" + ("---|" if pinned else "") + ("---|---|---|" if has_all else "") + "---|---|---|",
     ]
     for label, s in pol.items():
         w = wil["vs"].get(label)
@@ -113,7 +116,8 @@ def format_table(results: dict) -> str:
             alls = cells + f"| {_wil(None if w is None else w.get('all_episodes'))} "
         lines.append(
             f"| {label} | {100 * s['success_rate']:.0f}% | {_fmt(s['path_length_m'])} | {_fmt(s['hunting_time_s'])} "
-            f"| {s['n_success']}/{len(s['episodes'])} | {_wil(w)} {alls}"
+            f"| {s['n_success']}/{len(s['episodes'])} | "
+            + (f"{s.get('pinned_fraction', float('nan')):.3f} | " if pinned else "") + f"{_wil(w)} {alls}"
             f"| {'-' if pp is None else f'{pp[0]} ± {pp[1]}'} "
             f"| {'-' if pt is None else f'{pt[0]} ± {pt[1]}'} | {paper.get('success') or '-'} |"
         )

@@ -70,7 +70,8 @@ def _run(spec: BenchmarkSpec) -> dict:
     t_max = cfg.max_cycles * cfg.dt
     policies = {label: summarize(recs, t_max, ci=True) for label, recs in by_policy.items()}
     results: dict[str, Any] = {
-        "scenario": spec.scenario, "episodes": spec.n_total, "seed": spec.seed, "policies": policies,
+        "scenario": spec.scenario, "capture_rule": cfg.capture_rule, "episodes": spec.n_total, "seed": spec.seed,
+        "policies": policies,
         "overrides": {k: repr(v) for k, v in spec.overrides.items()},
         "targets": spec.targets.label if spec.targets is not None else "built-in",
         "wilcoxon": wilcoxon_table(by_policy, spec.reference, t_max, all_episodes=True),

@@ -59,7 +59,7 @@ def episode_record(label: str, seed: int, ro: Rollout, policy: Any = None) -> di
         "path_length_m": float(st["total_path_length_m"]), "hunting_time_s": float(st["hunting_time_s"]),
         "steps": int(st["steps"]), "collisions": int(st["collisions"]), "captures": int(st["captures"]),
         "breakdowns": int(st["breakdowns"]), "coverage": float(st["coverage"]),
-        "act_us": 1e6 * ro.act_s / n, "env_us": 1e6 * ro.env_s / n,
+        "pinned_fraction": float(st["pinned_fraction"]), "act_us": 1e6 * ro.act_s / n, "env_us": 1e6 * ro.env_s / n,
     }
     extra = getattr(policy, "episode_metrics", None)
     if extra is not None:

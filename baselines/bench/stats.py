@@ -22,7 +22,8 @@ from auv_hunt_env.extras import require
 __all__ = ["EPISODE_KEYS", "METRICS", "BOOT_SEED", "bootstrap_ci", "all_episode_values", "summarize",
            "wilcoxon_table", "batch_success"]
 
-EPISODE_KEYS = ("seed", "success", "path_length_m", "hunting_time_s", "steps", "collisions", "captures")
+EPISODE_KEYS = ("seed", "success", "path_length_m", "hunting_time_s", "steps", "collisions", "captures",
+                "pinned_fraction")
 METRICS = ("path_length_m", "hunting_time_s")
 BOOT_SEED = 0
 
@@ -72,6 +73,7 @@ def summarize(records: list[dict], t_max: float | None = None, ci: bool = False)
         "path_length_m": _mean_std(np.array([r["path_length_m"] for r in ok]), ci),
         "hunting_time_s": _mean_std(np.array([r["hunting_time_s"] for r in ok]), ci),
         "n_success": len(ok),
+        "pinned_fraction": float(np.mean([r["pinned_fraction"] for r in recs])) if recs else 0.0,
         "episodes": [{k: r[k] for k in EPISODE_KEYS} for r in recs],
     }
     if ci:
