@@ -1,7 +1,7 @@
-"""What the README says about SuperSuit, checked: which wrappers run on the env, which fail, and why.
+"""What docs/rl_libraries.md says about SuperSuit, checked: which wrappers run on the env, which fail, and why.
 
 The failures are SuperSuit 3.11.0 bugs or limits; on another SuperSuit version those checks are skipped (if
-one starts to pass, the README's SuperSuit section needs updating)."""
+one starts to pass, the SuperSuit section of docs/rl_libraries.md needs updating)."""
 
 from __future__ import annotations
 
@@ -15,7 +15,7 @@ ss = pytest.importorskip("supersuit")
 import auv_hunt_env  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore")
-SS_3_11 = pytest.mark.skipif(ss.__version__ != "3.11.0", reason="README's failure notes are for SuperSuit 3.11.0")
+SS_3_11 = pytest.mark.skipif(ss.__version__ != "3.11.0", reason="the docs' failure notes are for SuperSuit 3.11.0")
 # breakdown: R3 breaks at step 60, R6 at step 80; hunt_corners: no breakdowns. Short episodes, contacts penalised.
 SCENARIOS = {"breakdown": dict(max_cycles=100, collision="penalty"), "hunt_corners": dict(max_cycles=100)}
 
