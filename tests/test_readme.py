@@ -1,21 +1,28 @@
-"""Every Python example in the README runs as written."""
+"""Every Python example in the README runs as written; the README stays a short guide with the CI's test command.
 
+The examples of docs/*.md and the links of both: tests/test_docs.py (markers and parsing: tests/docs_blocks.py)."""
+
+import importlib.util
 import re
-from pathlib import Path
 
 import pytest
+from docs_blocks import README, python_blocks
 
-README = Path(__file__).resolve().parents[1] / "README.md"
-BLOCKS = re.findall(r"```python\n(.*?)```", README.read_text(), flags=re.S)
+BLOCKS = python_blocks(README)
+MAX_LINES = 450  # issue 22: a user guide of at most about 450 lines; the rest lives in docs/
 
 
 def test_readme_has_examples():
     assert len(BLOCKS) >= 3
 
 
-@pytest.mark.parametrize("index", range(len(BLOCKS)))
-def test_readme_example_runs(index, capsys):
-    exec(compile(BLOCKS[index], f"README.md example {index}", "exec"), {"__name__": "__readme__"})
+@pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.name)
+def test_readme_example_runs(block, capsys):
+    if block.marker == "not-run":
+        pytest.skip(f"marked not-run: {block.reason}")
+    if block.marker == "needs" and importlib.util.find_spec(block.reason) is None:
+        pytest.skip(f"needs {block.reason}")
+    exec(compile(block.code, block.name, "exec"), {"__name__": "__readme__"})
     assert capsys.readouterr().out.strip(), "each example prints what it shows"
 
 
@@ -23,3 +30,8 @@ def test_readme_test_command_is_the_ci_one():
     text = README.read_text()
     block = re.search(r"<!-- test-command -->\n```bash\n(.*?)\n```\n<!-- /test-command -->", text, flags=re.S)
     assert block and block.group(1).startswith("python -m pytest")
+
+
+def test_readme_is_short():
+    n = len(README.read_text().splitlines())
+    assert n <= MAX_LINES, f"README.md has {n} lines (at most {MAX_LINES}): move detail to a page under docs/"
