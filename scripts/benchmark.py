@@ -1,7 +1,7 @@
 #!/usr/bin/env python
 """Paired benchmark of the hunting policies (paper Section 3.4, Table 1 and Fig. 8).
 
-    python scripts/benchmark.py                      # comparison, ipf,pf,pso, 50 episodes, seed 0
+    python scripts/benchmark.py                      # comparison, ipf,pf,pf_greedy,pso, 50 paired episodes each, seed 0
     python scripts/benchmark.py --scenario pso_comparison --policies ipf,pso --batches 10
     python scripts/benchmark.py --policies ipf,ppo:models/ppo.zip --episodes 20 --out results/ppo
     python scripts/benchmark.py --resume             # continue an interrupted run in results/
