@@ -1,7 +1,8 @@
 """A short demo: `python -m auv_hunt_env [--scenario one_target] [--seed 0] [--out auv_hunt_demo.png]`.
 
-Runs one episode with the paper's IPF controller when `baselines` is importable (random actions otherwise),
-prints the episode's metrics and saves the last frame as a PNG.
+Runs one episode with seeded random actions, prints the episode's metrics and saves the last frame as a PNG.
+`auv-hunt demo` (the `baselines` package) plays the same episode with the paper's IPF controller; the env
+package never imports `baselines`.
 """
 
 from __future__ import annotations
@@ -11,24 +12,19 @@ import json
 import os
 import sys
 import time
+from collections.abc import Callable
 from pathlib import Path
+from typing import Any
 
 
-def _team_policy(config):
-    """(policy, name): IPF from `baselines` if it can be imported, else seeded random actions."""
-    try:
-        import baselines
-
-        return baselines.make("ipf", config=config), "ipf"
-    except ImportError:
-        return None, "random"
-
-
-def main(argv: list[str] | None = None) -> int:
+def main(argv: list[str] | None = None, prog: str = "python -m auv_hunt_env",
+         team_policy: tuple[str, Callable[[Any], Any]] | None = None) -> int:
+    """Run the demo; `team_policy` = (name, factory(config) -> team policy) plays the pursuers (default: seeded
+    random actions)."""
     import auv_hunt_env
 
     names = sorted(auv_hunt_env.SCENARIOS) + sorted(auv_hunt_env.TRAINING_SCENARIOS)
-    ap = argparse.ArgumentParser(prog="python -m auv_hunt_env", description=__doc__,
+    ap = argparse.ArgumentParser(prog=prog, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default="one_target", help=f"one of {', '.join(names)} (default one_target)")
     ap.add_argument("--seed", type=int, default=0, help="episode seed, 0 .. 2**32-1 (default 0)")
@@ -55,7 +51,7 @@ def main(argv: list[str] | None = None) -> int:
     except MissingExtraError as e:
         render_mode, no_frame = None, str(e)
     env = auv_hunt_env.parallel_env(a.scenario, render_mode=render_mode)
-    policy, name = _team_policy(env.config)
+    policy, name = (None, "random") if team_policy is None else (team_policy[1](env.config), team_policy[0])
     t = time.perf_counter()
     obs, _ = env.reset(seed=a.seed)
     if policy is not None:

@@ -5,7 +5,7 @@ gymnasium, pettingzoo, pymunk, numba). The rest is imported only where used:
 
     render   pygame-ce                        env.render(), scripts/render_episode.py --gif
     bench    scipy, matplotlib, tqdm          scripts/benchmark.py, the figures, render_episode.py
-    train    stable-baselines3, torch, tensorboard, tqdm   baselines.sb3, scripts/train.py
+    train    stable-baselines3, torch, tensorboard, tqdm   baselines.learn.sb3, scripts/train.py
 """
 
 from __future__ import annotations

@@ -1,10 +1,11 @@
 """The `auv-hunt` console script: one command, a subcommand per job, over the same code as scripts/.
 
     auv-hunt benchmark [--backend ray] ...   = python scripts/benchmark.py ...      (baselines.bench.run.main)
-    auv-hunt train --team pursuers ...       = python scripts/train.py ...          (baselines.train.main)
+    auv-hunt train --team pursuers ...       = python scripts/train.py ...          (baselines.learn.train.main)
     auv-hunt render --out fig.png ...        = python scripts/render_episode.py ... (baselines.bench.render.main)
-    auv-hunt bench-env --runs 5 ...          = python scripts/bench_env.py ...      (baselines.bench.speed.main)
-    auv-hunt warmup [--policies ipf,pf]      compile the kernels into numba's cache ahead of a run (baselines.warmup)
+    auv-hunt bench-env --runs 5 ...          = python scripts/bench_env.py ...      (baselines.perf.speed.main)
+    auv-hunt warmup [--policies ipf,pf]      compile the kernels into numba's cache (baselines.perf.warmup.main)
+    auv-hunt demo [--scenario one_target]    one IPF episode, its metrics and last frame (baselines.bench.demo.main)
 
 `auv-hunt SUBCOMMAND --help` lists every flag. Each subcommand's module is imported only when it runs, so
 `auv-hunt --help` needs nothing beyond the core install. Also `python -m baselines ...`.
@@ -21,11 +22,12 @@ __all__ = ["COMMANDS", "main"]
 COMMANDS: dict[str, tuple[str, str, str]] = {
     "benchmark": ("baselines.bench.run", "main",
                   "paired benchmark of hunting policies (paper Section 3.4: Table 1, Fig. 8); local or Ray"),
-    "train": ("baselines.train", "main", "train or evaluate a Stable-Baselines3 agent for either team"),
+    "train": ("baselines.learn.train", "main", "train or evaluate a Stable-Baselines3 agent for either team"),
     "render": ("baselines.bench.render", "main", "paper-style figure of one episode at its stages, optionally a GIF"),
-    "bench-env": ("baselines.bench.speed", "main",
+    "bench-env": ("baselines.perf.speed", "main",
                   "env steps/s against its floor and MPE2, AEC cycles/s, cold compile, install size"),
-    "warmup": ("baselines.warmup", "main", "compile the numba kernels into numba's cache ahead of a run"),
+    "warmup": ("baselines.perf.warmup", "main", "compile the numba kernels into numba's cache ahead of a run"),
+    "demo": ("baselines.bench.demo", "main", "one episode of the paper's IPF: its metrics and last frame (PNG)"),
 }
 
 

@@ -3,8 +3,8 @@
     python scripts/bench_env.py --help      (= auv-hunt bench-env; the code: baselines/bench/speed.py)
 """
 
-from baselines.bench.speed import *  # noqa: F403  (record, paired_rates, ... for tests/test_physics.py)
-from baselines.bench.speed import main
+from baselines.perf.speed import *  # noqa: F403  (record, paired_rates, ... for tests/test_physics.py)
+from baselines.perf.speed import main
 
 if __name__ == "__main__":
     main()

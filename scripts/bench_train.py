@@ -4,7 +4,7 @@
 
 agent-steps/s = timesteps learned / wall time of `model.learn` (every slot step is one agent step).
 Settings for both: PPO("MlpPolicy", n_steps=256, batch_size=256), 4 env copies, torch.set_num_threads(1).
-Ours: baselines.sb3.make_vec_env("comparison", n_envs=4) (6 AUVs -> 24 slots).
+Ours: baselines.learn.sb3.make_vec_env("comparison", n_envs=4) (6 AUVs -> 24 slots).
 MPE2: simple_tag_v4(num_adversaries=6, num_good=2, num_obstacles=5) (simple_tag_v3 before mpe2 1.2), padded
 observations, through pettingzoo_env_to_vec_env_v1 + concat_vec_envs_v1(num_vec_envs=4,
 base_class="stable_baselines3") (32 slots).
@@ -29,7 +29,7 @@ def _ppo_rate(venv, timesteps: int, seed: int | None) -> tuple[float, float, int
 
 
 def bench_ours(timesteps: int, seed: int, vec_cls: str | None) -> dict:
-    from baselines.sb3 import make_vec_env
+    from baselines.learn.sb3 import make_vec_env
 
     venv = make_vec_env("comparison", n_envs=4, seed=seed, vec_cls=vec_cls)
     try:

@@ -9,7 +9,7 @@
   - the returned agents are exactly the live ones, and the process's resident memory does not grow.
 
 The checks are `auv_hunt_env.checks` (the tests use the same library); episodes run through
-`baselines.rollout.rollout`, the checks in its `on_step` hook.
+`baselines.policies.rollout.rollout`, the checks in its `on_step` hook.
 
     .venv/bin/python scripts/soak.py                     # 1_000_000 steps, one process
     .venv/bin/python scripts/soak.py --steps 20000 --workers 2
@@ -37,7 +37,7 @@ import psutil
 import auv_hunt_env
 import baselines
 from auv_hunt_env import checks
-from baselines.rollout import rollout
+from baselines.policies.rollout import rollout
 
 # share of the step budget per team policy (scripted ones are 10-50x slower per step than the env)
 POLICY_WEIGHTS = {"random": 0.67, "nearest": 0.295, "ipf": 0.015, "pf": 0.015, "pso": 0.005}

@@ -10,7 +10,7 @@ Logic and every flag (`--help`): baselines/train.py.
 import sys
 
 from auv_hunt_env.extras import MissingExtraError
-from baselines.train import main
+from baselines.learn.train import main
 
 if __name__ == "__main__":
     try:

@@ -5,7 +5,7 @@ the curriculum `auv_hunt_env.CURRICULUM` (cur1_open50 ... cur5_comparison), one 
         --demo-episodes 30 --dagger-rounds 2 --timesteps 3000000
     ... same command again (or with --resume): continues where it stopped (every phase is checkpointed)
     python scripts/train_curriculum.py --out models/NAME --no-imitation ...   PPO from scratch through the curriculum
-    models/ppo_pursuers_comparison.zip: --features (baselines.sb3.features) --teacher MARKOV_IPF ..., the exact
+    models/ppo_pursuers_comparison.zip: --features (baselines.learn.sb3.features) --teacher MARKOV_IPF ..., the exact
     command in models/README.md
 
 Phases (each skipped when its output exists, so rerunning the command resumes):
@@ -15,7 +15,7 @@ Phases (each skipped when its output exists, so rerunning the command resumes):
   3. dagger   NAME_demos/dagger_R.npz, NAME_bc.pth retrained: the learner drives (collision="penalty"), IPF in
               shadow mode labels every step (fed the learner's trajectory)
   4. ppo      NAME.zip / NAME.json / NAME_curve.png: PPO (RecurrentPPO with --recurrent) from the cloned
-              weights through the curriculum, advanced on eval success (baselines.sb3.curriculum)
+              weights through the curriculum, advanced on eval success (baselines.learn.sb3.curriculum)
 Weights are saved as torch state dicts and loaded with torch.load(weights_only=True).
 """
 
@@ -33,7 +33,7 @@ def _save_npz(path: Path, demos: dict) -> None:
     import numpy as np
 
     tmp = path.with_name(path.name + ".tmp.npz")
-    from baselines.sb3.imitation import ARRAYS
+    from baselines.learn.sb3.imitation import ARRAYS
 
     arrays = {k: demos[k] for k in ARRAYS}
     np.savez(tmp, **arrays, seeds=np.asarray(demos["seeds"]),
@@ -45,7 +45,7 @@ def _load_npz(path: Path) -> dict:
     import numpy as np
 
     z = np.load(path, allow_pickle=False)
-    from baselines.sb3.imitation import ARRAYS
+    from baselines.learn.sb3.imitation import ARRAYS
 
     d = {k: z[k] for k in ARRAYS}
     d["seeds"] = z["seeds"].tolist()
@@ -87,13 +87,14 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--recurrent", action="store_true", help="LSTM policy (sb3-contrib RecurrentPPO)")
     ap.add_argument("--no-imitation", action="store_true", help="skip demos/BC/DAgger: PPO from scratch")
     ap.add_argument("--teacher", default="ipf", help="NAME[key=value;...]; NAME_markov resets its state every step "
-                    "(baselines.sb3.imitation.MARKOV_IPF)")
+                    "(baselines.learn.sb3.imitation.MARKOV_IPF)")
     ap.add_argument("--shuffle-velocity", action="store_true",
                     help="permute the own-velocity inputs across each BC batch (against the copycat shortcut)")
     ap.add_argument("--augment-symmetry", action="store_true",
-                    help="BC sees each sample through one of the square's 8 symmetries (baselines.sb3.symmetry)")
+                    help="BC sees each sample through one of the square's 8 symmetries (baselines.learn.sb3.symmetry)")
     ap.add_argument("--features", action="store_true",
-                    help="egocentric feature extractor in front of the MLP (baselines.sb3.features; one area size)")
+                    help="egocentric feature extractor in front of the MLP (baselines.learn.sb3.features; one area "
+                         "size)")
     ap.add_argument("--demo-stages", default="cur1_open50,cur2_obst70,cur3_two90,cur5_comparison")
     ap.add_argument("--demo-episodes", type=int, default=30, help="IPF episodes per demo stage")
     ap.add_argument("--demo-stride", type=int, default=1, help="BC keeps every N-th teacher step (and every step "
@@ -122,9 +123,9 @@ def main(argv: list[str] | None = None) -> int:
 
     import auv_hunt_env
     from baselines.bench.atomic import write_json
-    from baselines.sb3 import imitation as I
-    from baselines.sb3.curriculum import EVAL_SEED, extractor_kwargs, train_curriculum
-    from baselines.sb3.policy import evaluate, model_paths
+    from baselines.learn.sb3 import imitation as I
+    from baselines.learn.sb3.curriculum import EVAL_SEED, extractor_kwargs, train_curriculum
+    from baselines.learn.sb3.policy import evaluate, model_paths
 
     torch.set_num_threads(1)
     zip_path, _ = model_paths(a.out)
@@ -144,7 +145,7 @@ def main(argv: list[str] | None = None) -> int:
 
     def phase_eval(phase: str) -> None:
         """The clone's team on the last stage right after `phase`; redraws NAME_imitation.png."""
-        from baselines.sb3.policy import LearnedPolicy
+        from baselines.learn.sb3.policy import LearnedPolicy
 
         torch.set_num_threads(1)
         log["phases"][phase]["eval"] = evaluate(final_cfg, "pursuers", LearnedPolicy(policy),
@@ -182,7 +183,7 @@ def main(argv: list[str] | None = None) -> int:
         shuffle = layout.parts["velocity"][0] if a.shuffle_velocity else None
         augment = None
         if a.augment_symmetry:
-            from baselines.sb3.symmetry import Symmetries
+            from baselines.learn.sb3.symmetry import Symmetries
 
             augment = Symmetries(layout)
         bc_path = stem.with_name(stem.name + "_bc.pth")
@@ -238,7 +239,7 @@ def main(argv: list[str] | None = None) -> int:
             phase_eval(f"dagger{r}")
         torch.set_num_threads(1)
         if "bc_eval" not in log:
-            from baselines.sb3.policy import LearnedPolicy
+            from baselines.learn.sb3.policy import LearnedPolicy
 
             # on the last stage, the clone's last phase (the weights in NAME_bc.pth) was evaluated already
             rounds = log.get("dagger_done", -1)

@@ -10,7 +10,7 @@ Each iteration samples --batch-size env steps (x the number of AUVs agent steps)
 then writes, atomically:
   OUT/checkpoint/      Algorithm.save_to_path (written to a temp dir, then renamed), with history.json
   OUT/policy.pt/.json  the shared module's actor as a torch state_dict + json (no pickle; loads without Ray:
-                       baselines.rllib.RLlibPolicy, `rllib:OUT` in scripts/benchmark.py)
+                       baselines.learn.rllib.policy.RLlibPolicy, `rllib:OUT` in scripts/benchmark.py)
   OUT/progress.json    per iteration: success rate, episodes, return, env/agent steps, agent-steps/s
   OUT/curve.png        success rate per iteration
 """
@@ -155,7 +155,7 @@ def main(argv: list[str] | None = None) -> int:
                 if saved.get(key) != as_saved[key] and _given(argv, key):
                     raise ValueError(f"--resume: {out} was trained with {key}={saved.get(key)!r}, got {run[key]!r}")
             run = {k: saved.get(k, run[k]) for k in RUN_KEYS}
-        from baselines import rllib
+        from baselines.learn.rllib import training as rllib
 
         cfg = rllib.hunt_config({"scenario": run["scenario"], "overrides": run["overrides"]})
         config = rllib.ppo_config(run["scenario"], run["overrides"], seed=run["seed"], env_runners=a.env_runners,

@@ -67,7 +67,7 @@ def test_labels_keep_params_and_params_reach_the_policy(tmp_path):
 # the ablation -----------------------------------------------------------------------------------------
 
 def test_ablation_spec():
-    specs = ablation.ablation_policies()
+    specs = parse_policies(ablation.POLICIES)
     labels = [s.label for s in specs]
     assert labels[0] == "ipf" and "pf" in labels and len(set(labels)) == len(labels)
     for d in ("w_dispersion", "w_homodromous", "w_district"):
@@ -96,7 +96,7 @@ def test_ablation_run_writes_table_and_figure(tmp_path):
     res = main(["--ablation", "--max-cycles", "8", "--episodes", "2", "--workers", "1", "--quiet",
                 "--out", str(tmp_path)])
     rows = res["ablation"]
-    assert [r["label"] for r in rows] == [s.label for s in ablation.ablation_policies()]
+    assert [r["label"] for r in rows] == [s.label for s in parse_policies(ablation.POLICIES)]
     assert rows[0]["time_diff_vs_ipf_s"] is None and rows[1]["time_diff_vs_ipf_s"] == 0.0  # all time out
     assert rows[0]["hunting_time_s_all"]["mean"] == pytest.approx(4.0)  # failures count at T_max = 8 x 0.5 s
     text = (tmp_path / "ablation.md").read_text()

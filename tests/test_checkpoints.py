@@ -10,8 +10,8 @@ import pytest
 pytest.importorskip("stable_baselines3")
 
 from baselines.bench import atomic  # noqa: E402
-from baselines.sb3 import LearnedPolicy, checkpoint  # noqa: E402
-from baselines.sb3.training import train  # noqa: E402
+from baselines.learn.sb3 import LearnedPolicy, checkpoint  # noqa: E402
+from baselines.learn.sb3.training import train  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
 
@@ -115,6 +115,6 @@ def test_full_disk_keeps_the_last_checkpoint(tmp_path, monkeypatch):
 
 def test_unwritable_out_is_one_line_before_training(tmp_path, monkeypatch):
     (tmp_path / "file").write_text("x")
-    monkeypatch.setattr("baselines.sb3.training.make_vec_env", lambda *a, **k: pytest.fail("work started"))
+    monkeypatch.setattr("baselines.learn.sb3.training.make_vec_env", lambda *a, **k: pytest.fail("work started"))
     with pytest.raises(ValueError, match=f"--out {tmp_path / 'file' / 'run'}: cannot write there"):
         train(**_kw(tmp_path, out=str(tmp_path / "file" / "run")))

@@ -5,9 +5,9 @@ import pytest
 
 import auv_hunt_env
 import baselines
-from baselines.protocol import DISCRETE_ACTIONS, decode_team
-from baselines.scripted.assignment import TaskAssigner
-from baselines.scripted.pso import PSOParams, pso_waypoints
+from baselines.policies.protocol import DISCRETE_ACTIONS, decode_team
+from baselines.policies.scripted.assignment import TaskAssigner
+from baselines.policies.scripted.pso import PSOParams, pso_waypoints
 
 NAMES = ("ipf", "pf", "pf_greedy", "pso", "random", "chase")
 

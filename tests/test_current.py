@@ -6,7 +6,7 @@ import pytest
 import auv_hunt_env
 import baselines
 from auv_hunt_env.world import current_velocity
-from baselines.scripted.current import compensate
+from baselines.policies.scripted.current import compensate
 
 
 def _estimate_errors(current, steps=200, policy="ipf_current", speed=0.1, heading=30.0, seed=3, **over):
@@ -46,7 +46,7 @@ def test_estimate_converges_over_whole_episodes(policy, speed, heading):
 
 
 def test_contacts_do_not_move_the_estimate():
-    from baselines.scripted.current import _touching
+    from baselines.policies.scripted.current import _touching
 
     pos = np.array([[10.0, 10.0], [11.1, 10.0], [30.0, 30.0]])
     working = np.array([True, True, True])

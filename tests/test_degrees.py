@@ -5,10 +5,10 @@ import math
 import numpy as np
 import pytest
 
-from baselines.protocol import mean
-from baselines.scripted import degrees as D
-from baselines.scripted import fields as F
-from baselines.scripted import ring as R
+from baselines.policies.protocol import mean
+from baselines.policies.scripted import degrees as D
+from baselines.policies.scripted import fields as F
+from baselines.policies.scripted import ring as R
 
 
 def test_dispersion_degree_exact():

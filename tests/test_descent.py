@@ -5,7 +5,7 @@ import math
 import numpy as np
 import pytest
 
-from baselines.scripted import degrees as D
+from baselines.policies.scripted import degrees as D
 
 AREA = 120.0
 DIAG = math.hypot(AREA, AREA)

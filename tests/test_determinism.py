@@ -225,7 +225,7 @@ def test_pursuer_policy_is_reseeded_by_reset():
 
 # SB3 vector envs --------------------------------------------------------------------------------
 
-HAVE_ADAPTER = importlib.util.find_spec("baselines.sb3") is not None
+HAVE_ADAPTER = importlib.util.find_spec("baselines.learn.sb3") is not None
 
 
 def _strip_wall_time(infos: list[dict]) -> list[dict]:
@@ -257,19 +257,19 @@ def _vec_digest(venv, steps: int, seed: int) -> str:
     return d.hexdigest()
 
 
-@pytest.mark.skipif(not HAVE_ADAPTER, reason="baselines.sb3 (make_vec_env) not available")
+@pytest.mark.skipif(not HAVE_ADAPTER, reason="baselines.learn.sb3 (make_vec_env) not available")
 @pytest.mark.parametrize("kw", [dict(scenario="pso_comparison", max_cycles=60, breakdown_rate=0.01),
                                 dict(scenario="one_target", action_type="discrete", collision="penalty",
                                      max_cycles=50)], ids=["continuous", "discrete"])
 def test_make_vec_env_dummy_and_subproc_agree(kw):
-    from baselines.sb3 import make_vec_env
+    from baselines.learn.sb3 import make_vec_env
 
     digests = [_vec_digest(make_vec_env(n_envs=2, seed=3, vec_cls=v, **kw), 150, 3) for v in ("dummy", "subproc")]
     assert digests[0] == digests[1]
 
 
 class SingleAUV(gym.Env):
-    """auv_0 of a one-AUV team as a Gymnasium env (independent of baselines.sb3)."""
+    """auv_0 of a one-AUV team as a Gymnasium env (independent of baselines.learn.sb3)."""
 
     def __init__(self, **kw):
         self.env = auv_hunt_env.parallel_env("pso_comparison", n_auvs=1, capture_count=1, **kw)

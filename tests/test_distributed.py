@@ -7,12 +7,12 @@ import pytest
 
 import auv_hunt_env
 import baselines
-from baselines.scripted.assignment import TaskAssigner
-from baselines.scripted.distributed import Decentralised, Roster, comm_components
-from baselines.scripted.ipf import IPF
-from baselines.scripted.merge import CONSTANT, PER_AUV, SPECIAL, TEAM, clone, merge
-from baselines.scripted.pf import PF
-from baselines.scripted.pso import PSO
+from baselines.policies.scripted.assignment import TaskAssigner
+from baselines.policies.scripted.distributed import Decentralised, Roster, comm_components
+from baselines.policies.scripted.ipf import IPF
+from baselines.policies.scripted.merge import CONSTANT, PER_AUV, SPECIAL, TEAM, clone, merge
+from baselines.policies.scripted.pf import PF
+from baselines.policies.scripted.pso import PSO
 
 CLASSES = {"ipf": IPF, "pf": PF, "pso": PSO}
 

@@ -74,7 +74,7 @@ def test_env_and_ipf_run_on_core_only():
      " '--out', sys.argv[1]])", "bench"),
     ("import baselines.bench.figures", "bench"),
     ("import baselines.bench.stats as s; s.wilcoxon_table({'a': [], 'b': []}, 'a')", "bench"),
-    ("import baselines.sb3", "train"),
+    ("import baselines.learn.sb3", "train"),
     ("import baselines; baselines.make('ppo', path='models/x.zip')", "train"),
 ])
 def test_missing_extra_message(code, extra, tmp_path):
@@ -137,7 +137,8 @@ def _require_blocked(module: str, purpose: str):
 
 
 def test_demo_runs_on_core_only(tmp_path):
-    """`python -m auv_hunt_env` plays its episode without the extras and says what the frame would need."""
+    """`python -m auv_hunt_env` (random actions, `baselines` not imported) and `auv-hunt demo` (IPF) play their
+    episode without the extras and say what the frame would need."""
     out = _ok(_run(f"""
         import runpy
         sys.argv = ["auv_hunt_env", "--out", {str(tmp_path / "demo.png")!r}]
@@ -145,6 +146,13 @@ def test_demo_runs_on_core_only(tmp_path):
             runpy.run_module("auv_hunt_env", run_name="__main__")
         except SystemExit as e:
             assert e.code == 0, e.code
+        print("baselines imported:", any(m.partition(".")[0] == "baselines" for m in sys.modules))
+    """))
+    assert "policy random" in out and 'pip install "auv-hunt-env[render]"' in out, out
+    assert "baselines imported: False" in out, out
+    out = _ok(_run(f"""
+        from baselines.cli import main
+        sys.exit(main(["demo", "--out", {str(tmp_path / "demo.png")!r}]))
     """))
     assert "policy ipf" in out and 'pip install "auv-hunt-env[render]"' in out, out
     assert not (tmp_path / "demo.png").exists()

@@ -1,4 +1,4 @@
-"""The egocentric feature extractor (`baselines.sb3.features`): geometry against the decoded observation, and
+"""The egocentric feature extractor (`baselines.learn.sb3.features`): geometry against the decoded observation, and
 its safe loading."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ torch = pytest.importorskip("torch")
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
 from auv_hunt_env import ObservationLayout  # noqa: E402
-from baselines.sb3.features import HuntFeatures, layout_kwargs, policy_kwargs  # noqa: E402
+from baselines.learn.sb3.features import HuntFeatures, layout_kwargs, policy_kwargs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +109,7 @@ def test_wrong_observation_size_is_refused():
 
 
 def test_new_policy_builds_the_extractor_for_a_scenario_name():
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     cfg = auv_hunt_env.make_scenario("cur5_comparison")
     policy = I.new_policy("cur5_comparison", net_arch=(8,), features=True)
@@ -122,9 +122,9 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
     extractor or odd kwargs is refused by field."""
     from stable_baselines3 import PPO
 
-    from baselines.sb3 import LearnedPolicy, make_vec_env
-    from baselines.sb3.safe_load import network_json
-    from baselines.sb3.training import config_to_json
+    from baselines.learn.sb3 import LearnedPolicy, make_vec_env
+    from baselines.learn.sb3.safe_load import network_json
+    from baselines.learn.sb3.training import config_to_json
 
     cfg = auv_hunt_env.make_scenario("cur5_comparison", max_cycles=20)
     venv = make_vec_env(cfg, n_envs=1)

@@ -15,19 +15,19 @@ from numba.core.registry import CPUDispatcher
 
 import auv_hunt_env
 import baselines
-import baselines.scripted
+import baselines.policies.scripted
 from auv_hunt_env import HuntConfig
 from auv_hunt_env.geometry import Sonar, SonarData
 from auv_hunt_env.jit import _FLAGS, entry, falses, zeros2
 from auv_hunt_env.limits import SensorLimits
 from auv_hunt_env.sensing import TeamKnowledge, ray_directions
-from baselines.bench.compile_profile import PARTS, run_profile
+from baselines.perf.compile_profile import PARTS, run_profile
 
 
 def _kernel_modules():
     """The modules that define kernels: the env's and the scripted controllers' (not the entry points)."""
-    names = ["baselines.protocol"]
-    for pkg in (auv_hunt_env, baselines.scripted):
+    names = ["baselines.policies.protocol"]
+    for pkg in (auv_hunt_env, baselines.policies.scripted):
         names += [i.name for i in pkgutil.iter_modules(pkg.__path__, pkg.__name__ + ".") if i.name.split(".")[-1]
                   != "__main__"]
     return [importlib.import_module(n) for n in names]
@@ -44,7 +44,7 @@ def test_every_kernel_compiles_with_the_shared_flags():
     """Library functions (min, np.empty, ...) compile once per argument types *and caller flags*: every kernel
     of both packages must use `auv_hunt_env.jit`'s decorators."""
     found = dict(_dispatchers())
-    assert "auv_hunt_env.perception._perceive" in found and "baselines.scripted.degrees.degree_step" in found
+    assert "auv_hunt_env.perception._perceive" in found and "baselines.policies.scripted.degrees.degree_step" in found
     for name, d in found.items():
         opts = d.targetoptions
         assert {k: opts.get(k) for k in _FLAGS} == _FLAGS, name
@@ -159,7 +159,7 @@ def test_compile_profile_attributes_the_first_compile():
 def test_first_run_compiles_each_function_once(workload):
     """A first run compiles each of our functions for one signature: a kernel Python calls as well as kernels
     is one `njit` kernel, not a helper plus its `entry` (that would compile it twice)."""
-    from baselines.bench.speed import COLD
+    from baselines.perf.cold import COLD
 
     p = run_profile(COLD[workload])
     ours = {k: n for k, n in p["signatures"].items() if k != "numba library functions"}

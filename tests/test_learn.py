@@ -11,7 +11,7 @@ import pytest
 import auv_hunt_env
 import baselines
 from auv_hunt_env.rewards import encircle_potential
-from baselines.rollout import rollout
+from baselines.policies.rollout import rollout
 
 # padded observations ----------------------------------------------------------------------------
 
@@ -151,12 +151,12 @@ def test_curriculum_stages_share_one_observation_size():
 
 
 def test_curriculum_trains_advances_and_resumes(tmp_path):
-    from baselines.sb3.curriculum import train_curriculum
+    from baselines.learn.sb3.curriculum import train_curriculum
 
     out = str(tmp_path / "cur")
     stages = ("cur1_open50", "cur2_obst70")
     over = dict(stage_timesteps=600, eval_every=400, eval_episodes=1, slots=8, progress=False, net_arch=(16,))
-    import baselines.sb3.curriculum as C
+    import baselines.learn.sb3.curriculum as C
 
     real = C.auv_hunt_env.make_scenario
     C.auv_hunt_env.make_scenario = lambda name, **kw: real(name, max_cycles=30, **kw)
@@ -177,7 +177,7 @@ def test_curriculum_trains_advances_and_resumes(tmp_path):
 
 
 def test_bc_and_dagger_mlp_and_recurrent():
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     over = {"max_cycles": 40}
     demos = I.collect("cur1_open50", 2, workers=1, overrides=over)
@@ -196,7 +196,7 @@ def test_bc_and_dagger_mlp_and_recurrent():
 
 def test_shadow_teacher_is_fed_the_learner_trajectory():
     """DAgger labels are what IPF does after seeing exactly the learner's observations so far."""
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     over = {"max_cycles": 25}
     cfg = auv_hunt_env.make_scenario("cur1_open50", **over)
@@ -215,7 +215,7 @@ def test_shadow_teacher_is_fed_the_learner_trajectory():
 def test_markov_teacher_is_a_function_of_the_observations():
     """`NAME_markov[...]`: the same observations give the same actions whatever came before; the parameters are
     the policy's (validated by it)."""
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     cfg = auv_hunt_env.make_scenario("cur1_open50")
     teacher = I.make_teacher(I.MARKOV_IPF, cfg)
@@ -240,7 +240,7 @@ def test_bc_shuffled_columns_cannot_be_copied():
     each batch (the copycat guard): then the validation error stays near the label variance."""
     import torch
 
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     cfg = auv_hunt_env.make_scenario("cur1_open50")
     rng = np.random.default_rng(0)
@@ -265,8 +265,8 @@ def test_bc_shuffled_columns_cannot_be_copied():
 def padded_model(tmp_path_factory):
     from stable_baselines3 import PPO
 
-    from baselines.sb3 import make_vec_env
-    from baselines.sb3.training import config_to_json
+    from baselines.learn.sb3 import make_vec_env
+    from baselines.learn.sb3.training import config_to_json
 
     d = tmp_path_factory.mktemp("m")
     cfg = auv_hunt_env.make_scenario("cur1_open50", max_cycles=20)
@@ -274,7 +274,7 @@ def padded_model(tmp_path_factory):
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, seed=0, device="cpu",
                 policy_kwargs=dict(net_arch=[8])).learn(32)
     model.save(d / "m.zip")
-    from baselines.sb3.safe_load import network_json
+    from baselines.learn.sb3.safe_load import network_json
 
     (d / "m.json").write_text(json.dumps({"config": config_to_json(venv.config), "policy": network_json(model.policy),
                                           "train": {"algo": "ppo", "team": "pursuers"}}))
@@ -310,12 +310,12 @@ def test_benchmark_targets_option(padded_model, tmp_path):
 def test_recurrent_learned_policy_keeps_state_per_agent(tmp_path):
     from sb3_contrib import RecurrentPPO
 
-    from baselines.sb3 import LearnedPolicy, make_vec_env
+    from baselines.learn.sb3 import LearnedPolicy, make_vec_env
 
     venv = make_vec_env("cur1_open50", n_envs=1, max_cycles=20)
     model = RecurrentPPO("MlpLstmPolicy", venv, n_steps=8, batch_size=32, seed=0, device="cpu",
                          policy_kwargs=dict(net_arch=[8], lstm_hidden_size=8, enable_critic_lstm=False)).learn(32)
-    from baselines.sb3.checkpoint import save_model
+    from baselines.learn.sb3.checkpoint import save_model
 
     path = save_model(model, tmp_path / "r", venv.config)
     assert json.loads((tmp_path / "r.json").read_text())["train"]["algo"] == "recurrent_ppo"
@@ -337,7 +337,7 @@ def test_square_symmetries_map_observations_of_the_mirrored_world():
     exactly for positions, velocities, sonar, targets and teammates; the explored fractions only up to the fine
     grid's discretisation at partly seen cells (the fine cells do not split the coarse ones symmetrically). The
     eight maps form a group (rotation^4 and mirror^2 are the identity)."""
-    from baselines.sb3.symmetry import MATRICES, Symmetries
+    from baselines.learn.sb3.symmetry import MATRICES, Symmetries
 
     cfg = auv_hunt_env.make_scenario("cur1_open50")
     assert cfg.n_obstacles == 0
@@ -373,7 +373,7 @@ def test_square_symmetries_map_observations_of_the_mirrored_world():
 
 
 def test_thin_keeps_every_nth_step_and_every_step_near_an_obstacle():
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     n = 12
     obs = np.ones((n, 6), np.float32)

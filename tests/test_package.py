@@ -11,6 +11,7 @@ import pytest
 
 import auv_hunt_env
 from auv_hunt_env.__main__ import main as demo
+from baselines import cli
 
 tomllib = pytest.importorskip("tomllib")  # Python 3.11+
 
@@ -21,17 +22,22 @@ def test_demo_with_ipf_is_deterministic(tmp_path, capsys):
     outs = []
     for k in range(2):
         png = tmp_path / f"f{k}.png"
-        assert demo(["--scenario", "one_target", "--seed", "3", "--out", str(png)]) == 0
+        assert cli.main(["demo", "--scenario", "one_target", "--seed", "3", "--out", str(png)]) == 0
         text = capsys.readouterr().out
         assert "policy ipf" in text and png.read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
         outs.append(json.loads(text[text.index("{"):text.rindex("}") + 1]))
     assert outs[0] == outs[1] and outs[0]["success"] is True
 
 
-def test_demo_falls_back_to_random_without_baselines(tmp_path, capsys, monkeypatch):
-    monkeypatch.setitem(sys.modules, "baselines", None)  # `import baselines` raises ImportError
-    assert demo(["--scenario", "hunt_corners", "--seed", "1", "--out", str(tmp_path / "r.png")]) == 0
-    assert "policy random" in capsys.readouterr().out
+def test_env_demo_plays_random_actions_without_baselines(tmp_path, capsys, monkeypatch):
+    monkeypatch.setitem(sys.modules, "baselines", None)  # `import baselines` would raise ImportError
+    outs = []
+    for k in range(2):
+        assert demo(["--scenario", "hunt_corners", "--seed", "1", "--out", str(tmp_path / f"r{k}.png")]) == 0
+        text = capsys.readouterr().out
+        assert "policy random" in text
+        outs.append(json.loads(text[text.index("{"):text.rindex("}") + 1]))
+    assert outs[0] == outs[1]
 
 
 @pytest.mark.parametrize("argv, field", [(["--scenario", "nope"], "--scenario"), (["--seed", "-1"], "--seed"),

@@ -8,7 +8,7 @@ import pytest
 
 import auv_hunt_env
 import baselines
-from baselines.rollout import rollout
+from baselines.policies.rollout import rollout
 
 ZERO = {"w_dispersion": 0.0, "w_homodromous": 0.0, "w_district": 0.0}
 SWITCHES = ("goal_exclusion", "sonar_memory", "safety_filter", "local_escape", "waiting_ring", "ring_staging",

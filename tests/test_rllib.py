@@ -16,7 +16,7 @@ torch = pytest.importorskip("torch")
 
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
-from baselines import rllib  # noqa: E402
+from baselines.learn.rllib import training as rllib  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::DeprecationWarning")
 ROOT = Path(__file__).resolve().parents[1]

@@ -15,8 +15,8 @@ torch = pytest.importorskip("torch")
 
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
-from baselines import rllib  # noqa: E402
 from baselines.bench.atomic import write_json  # noqa: E402
+from baselines.learn.rllib import training as rllib  # noqa: E402
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[1]

@@ -19,7 +19,7 @@ pytest.importorskip("stable_baselines3")
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
 from baselines.bench import main  # noqa: E402
-from baselines.sb3 import ChasePolicy, LearnedPolicy  # noqa: E402
+from baselines.learn.sb3 import ChasePolicy, LearnedPolicy  # noqa: E402
 
 ROOT = Path(__file__).resolve().parents[1]
 MODELS = ROOT / "models"
@@ -168,7 +168,7 @@ def test_resume_with_another_model_file_is_refused(tmp_path):
     """Issue 15, case 1: the same NAME with another model is another policy (label and identity)."""
     from stable_baselines3 import PPO
 
-    from baselines.sb3 import make_vec_env, save_model
+    from baselines.learn.sb3 import make_vec_env, save_model
 
     venv = make_vec_env("hunt_corners", n_envs=1, seed=0)
     untrained = tmp_path / "untrained.zip"

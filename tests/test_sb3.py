@@ -13,8 +13,8 @@ sb3 = pytest.importorskip("stable_baselines3")
 from stable_baselines3 import PPO  # noqa: E402
 
 import auv_hunt_env  # noqa: E402
-from baselines.sb3 import ChasePolicy, HuntStatsCallback, LearnedPolicy, make_vec_env  # noqa: E402
-from baselines.sb3.training import build_config, parse_overrides, train  # noqa: E402
+from baselines.learn.sb3 import ChasePolicy, HuntStatsCallback, LearnedPolicy, make_vec_env  # noqa: E402
+from baselines.learn.sb3.training import build_config, parse_overrides, train  # noqa: E402
 
 torch.set_num_threads(1)
 pytestmark = pytest.mark.filterwarnings("ignore::RuntimeWarning")
@@ -217,7 +217,7 @@ def test_supersuit_tutorial_path():
 def test_learned_policy_round_trip(tmp_path):
     venv = make_vec_env("comparison", n_envs=1, seed=0, **SHORT)
     model = _ppo(venv).learn(64)
-    from baselines.sb3 import save_model
+    from baselines.learn.sb3 import save_model
 
     save_model(model, tmp_path / "m.zip", venv.config)
     pol = LearnedPolicy.load(tmp_path / "m")

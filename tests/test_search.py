@@ -5,7 +5,7 @@ import pytest
 
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
-from baselines.scripted.search import RESAMPLE_BELOW, CurrentMap, DriftSearch
+from baselines.policies.scripted.search import RESAMPLE_BELOW, CurrentMap, DriftSearch
 
 CFG = HuntConfig()  # 120 m area, 12 x 12 coarse map, sensing range 15 m, dt 0.5 s
 NONE = np.zeros((0, 2))

@@ -7,7 +7,7 @@ import pytest
 
 import auv_hunt_env
 import baselines
-from baselines.scripted.sightings import SightingFilter
+from baselines.policies.scripted.sightings import SightingFilter
 
 
 def _view(time, found, pos, vel, age):

@@ -13,7 +13,7 @@ from torchrl.envs.libs.pettingzoo import PettingZooWrapper  # noqa: E402
 from torchrl.envs.utils import check_env_specs  # noqa: E402
 
 import auv_hunt_env  # noqa: E402
-from auv_hunt_env.wrappers import EPISODE_KEYS, FlatEpisodeInfos  # noqa: E402
+from baselines.learn.torchrl import EPISODE_KEYS, FlatEpisodeInfos  # noqa: E402
 
 pytestmark = pytest.mark.filterwarnings("ignore::UserWarning")
 torch.set_num_threads(1)

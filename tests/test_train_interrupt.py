@@ -48,6 +48,6 @@ def test_killed_training_resumes_from_its_last_checkpoint(tmp_path):
     resumed = json.loads(meta_path.read_text())
     assert resumed["timesteps_done"] > done  # continued, not restarted
     assert resumed["history"][: len(meta["history"])] == meta["history"]  # earlier evaluations kept
-    from baselines.sb3 import LearnedPolicy
+    from baselines.learn.sb3 import LearnedPolicy
 
     LearnedPolicy.load(str(out))

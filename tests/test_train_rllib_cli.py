@@ -11,8 +11,8 @@ from pathlib import Path
 
 import pytest
 
-from baselines import rllib
 from baselines.bench.spec import parse_overrides
+from baselines.learn.rllib import training as rllib
 
 ROOT = Path(__file__).resolve().parents[1]
 # unquoted and quoted strings, words that are not literals, None, bools, ints, floats, tuples, lists, nesting

@@ -10,9 +10,7 @@ from __future__ import annotations
 
 from typing import Any
 
-from .spec import PolicySpec, parse_policies
-
-__all__ = ["VARIANTS", "RULES", "ablation_policies", "table", "format_table"]
+__all__ = ["VARIANTS", "RULES", "POLICIES", "table", "format_table"]
 
 RULES = ("goal_exclusion", "sonar_memory", "safety_filter", "local_escape", "waiting_ring", "ring_staging",
          "wall_capture", "wall_align")  # the switches of the rules beyond the paper (FieldParams, RingParams)
@@ -35,16 +33,12 @@ VARIANTS: tuple[tuple[str, str], ...] = (
     (f"ipf[{_PAPER_ONLY}]", "every rule beyond the paper (the paper's IPF only)"),
     (f"pf[{_PAPER_ONLY}]", "the degrees and every rule beyond the paper"),
 )
-
-
-def ablation_policies() -> list[PolicySpec]:
-    """The `PolicySpec`s of `VARIANTS`, in order (the first, full IPF, is the reference)."""
-    return parse_policies(",".join(entry for entry, _ in VARIANTS))
+POLICIES = ",".join(entry for entry, _ in VARIANTS)  # the run's --policies, in order (full IPF the reference)
 
 
 def table(results: dict) -> list[dict[str, Any]]:
-    """results.json's `ablation` rows from a benchmark run of `ablation_policies()`."""
-    labels = [s.label for s in ablation_policies()]
+    """results.json's `ablation` rows from a benchmark run of `POLICIES` (its policies in their order)."""
+    labels = list(results["policies"])
     pol, vs = results["policies"], results["wilcoxon"]["vs"]
     rows = []
     for (_, off), label in zip(VARIANTS, labels):

@@ -61,7 +61,7 @@ def evaluate(name: str, params: dict, seeds: list[int], workers: int, backend: A
 
 def _warm_up() -> None:
     """Load the compiled kernels in this process, so each trial's forked workers start with them."""
-    from ..rollout import rollout
+    from ..policies.rollout import rollout
 
     env = auv_hunt_env.parallel_env(SCENARIO)
     for name in ("ipf", "pf"):

@@ -23,7 +23,7 @@ from typing import Any, Protocol
 
 import auv_hunt_env
 
-from ..rollout import Rollout, rollout
+from ..policies.rollout import Rollout, rollout
 from .ray_backend import RayBackend
 from .spec import PolicySpec, make_policy, make_targets
 

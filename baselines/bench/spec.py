@@ -215,9 +215,9 @@ def parse_args(argv: list[str] | None = None, prog: str = "benchmark.py") -> Ben
     if a.ablation and a.policies is not None:
         raise ValueError("--ablation runs its own policies (baselines.bench.ablation); drop --policies")
     if a.ablation:
-        from .ablation import ablation_policies
+        from .ablation import POLICIES
 
-        specs = ablation_policies()
+        specs = parse_policies(POLICIES)
     else:
         specs = parse_policies(DEFAULT_POLICIES if a.policies is None else a.policies)
     if a.trust_model_code:

@@ -23,7 +23,7 @@ import numpy as np
 import auv_hunt_env
 
 from .. import identity
-from ..rollout import rollout
+from ..policies.rollout import rollout
 from . import atomic, runner
 from .spec import make_policy, parse_policies
 

@@ -16,7 +16,7 @@ import numpy as np
 import auv_hunt_env
 
 from .. import identity as ident
-from ..rollout import rollout
+from ..policies.rollout import rollout
 from . import atomic, runner
 from .spec import BenchmarkSpec, PolicySpec, make_policy, make_targets
 

@@ -1,9 +1,9 @@
 """Where a first run's numba compile goes: CPU seconds per compiled function, split into type inference,
 lowering, LLVM and numba's other passes, from numba's own compile events.
 
-    python -m baselines.bench.compile_profile [env|ipf|ipf_comparison] [--json PATH] [--checkout DIR]
+    python -m baselines.perf.compile_profile [env|ipf|ipf_comparison] [--json PATH] [--checkout DIR]
 
-runs the workload (`speed.COLD`) in a new process with an empty numba cache (`NUMBA_CACHE_DIR` in a
+runs the workload (`cold.COLD`) in a new process with an empty numba cache (`NUMBA_CACHE_DIR` in a
 temporary folder, as on the first run after installing) and prints, per kernel, the CPU seconds of its
 first compile: inclusive for the kernels Python calls (everything they pull in), exclusive for every
 compiled function (numba's library functions grouped as one row). `--checkout` times another checkout's
@@ -132,9 +132,9 @@ def format_profile(p: dict, top: int = 40) -> str:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from .speed import COLD
+    from .cold import COLD  # here, not above: the child process runs this file's text without its package
 
-    ap = argparse.ArgumentParser(prog="python -m baselines.bench.compile_profile", description=__doc__.split("\n")[0])
+    ap = argparse.ArgumentParser(prog="python -m baselines.perf.compile_profile", description=__doc__.split("\n")[0])
     ap.add_argument("workload", nargs="?", default="env", choices=sorted(COLD))
     ap.add_argument("--json", help="also write the profile to this file")
     ap.add_argument("--checkout", help="import the code of this checkout (default: this one)")

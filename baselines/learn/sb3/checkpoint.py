@@ -15,8 +15,8 @@ import zipfile
 from pathlib import Path
 from typing import Any
 
-from .. import identity as ident
-from ..bench.atomic import write_bytes, write_json
+from ... import identity as ident
+from ...bench.atomic import write_bytes, write_json
 from .safe_load import network_json
 
 __all__ = ["IDENTITY_FIELDS", "run_identity", "save_checkpoint", "save_model", "check_resume", "read_json",

@@ -35,7 +35,7 @@ DISCRETE_ACTIONS = DISCRETE_HEADINGS  # Discrete(9) of the env: 8 headings 45 de
 
 # The baselines kernels use the env's decorators (`auv_hunt_env.jit`: cached, NumPy's error model, the same
 # compile flags, so the numba library functions both packages call compile once per process). See
-# `baselines.scripted` for the kernels' bit-for-bit contract.
+# `baselines.policies.scripted` for the kernels' bit-for-bit contract.
 
 
 @runtime_checkable

@@ -1,6 +1,6 @@
 """Stable-Baselines3 agents for both teams: vector-env adapter, learned team policy, training helpers.
 
-    from baselines.sb3 import make_vec_env, LearnedPolicy
+    from baselines.learn.sb3 import make_vec_env, LearnedPolicy
     venv = make_vec_env("comparison", team="pursuers", n_envs=4, seed=0)
     model = PPO("MlpPolicy", venv, seed=0).learn(10_000)
 """
@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from auv_hunt_env.extras import require
 
-require("stable_baselines3", "the Stable-Baselines3 adapter (baselines.sb3)")
+require("stable_baselines3", "the Stable-Baselines3 adapter (baselines.learn.sb3)")
 
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback  # noqa: E402
 from .checkpoint import save_model  # noqa: E402
@@ -34,3 +34,7 @@ def _factory(algo: str | None):
                                   config=config)
 
     return make
+
+
+# the registry's entries (`baselines.make("ppo", config, path=...)`: "baselines.learn.sb3:ppo", ...)
+sb3, ppo, sac, a2c, recurrent_ppo = (_factory(algo) for algo in (None, "ppo", "sac", "a2c", "recurrent_ppo"))

@@ -58,7 +58,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         return _evaluate(a)
     if a.team is None or a.out is None:
         ap.error("--team and --out are required for training")
-    from baselines.sb3.training import train  # SB3 and torch: only now
+    from baselines.learn.sb3.training import train  # SB3 and torch: only now
 
     try:
         overrides = parse_overrides(a.set)
@@ -78,8 +78,8 @@ def _evaluate(a) -> int:
     import time
 
     from baselines.bench.atomic import write_json
-    from baselines.sb3 import model_paths
-    from baselines.sb3.training import compare
+    from baselines.learn.sb3 import model_paths
+    from baselines.learn.sb3.training import compare
 
     t = time.perf_counter()
     res = compare(a.evaluate, [n for n in a.against.split(",") if n], episodes=a.eval_episodes)

@@ -1,7 +1,7 @@
 """The exported RLlib policy format and `RLlibPolicy`, the team policy that acts with it (torch only, no Ray).
 
 `RLlibPolicy(config, path="runs/x")`, also `baselines.make("rllib", config, path="runs/x")` and
-`scripts/benchmark.py --policies ipf,rllib:runs/x`; `baselines.rllib.export_policy` writes the files.
+`scripts/benchmark.py --policies ipf,rllib:runs/x`; `baselines.learn.rllib.training.export_policy` writes the files.
 
 Exported format (`FORMAT`): `policy.pt` is a plain torch state_dict (tensors only, loaded with
 `torch.load(..., weights_only=True)`, nothing is unpickled) of the actor path (encoder + pi head) as one

@@ -2,14 +2,14 @@
 
 Needs `pip install -e ".[rllib]"`; see `scripts/train_rllib.py`:
 
-    from baselines import rllib
+    from baselines.learn.rllib import training as rllib
     rllib.register()                                    # ray.tune.registry.register_env("auv_hunt", ...)
     config = rllib.ppo_config("hunt_corners")           # multi-agent PPO, one shared module "pursuer"
     algo = config.build_algo()
     result = algo.train()                               # result["env_runners"]["hunt"]["success"], ...
     rllib.export_policy(algo, "runs/x", config=..., ...)  # runs/x/policy.pt + runs/x/policy.json
 
-The use side (torch only, no Ray) is `baselines.rllib_policy`: the exported format (`FORMAT`) and
+The use side (torch only, no Ray) is `baselines.learn.rllib.policy`: the exported format (`FORMAT`) and
 `RLlibPolicy(config, path="runs/x")`, also `baselines.make("rllib", config, path="runs/x")` and
 `scripts/benchmark.py --policies ipf,rllib:runs/x`; its names are importable from here too.
 """
@@ -26,7 +26,7 @@ import numpy as np
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
 
-from .rllib_policy import (
+from .policy import (
     ACTIVATIONS,
     FORMAT,
     RLlibPolicy,
@@ -130,7 +130,7 @@ def _callback_class() -> type:
 
 
 def __getattr__(name: str) -> Any:
-    """`baselines.rllib.HuntMetricsCallback` (an `RLlibCallback`; imports Ray when first accessed)."""
+    """`baselines.learn.rllib.training.HuntMetricsCallback` (an `RLlibCallback`; imports Ray when first accessed)."""
     if name == "HuntMetricsCallback":
         return _callback_class()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")

@@ -20,7 +20,7 @@ Then, once:
   folder, as on the first run after installing) that imports auv_hunt_env, makes the default env, resets
   it and takes 100 random steps ("env"), and/or plays a first IPF episode of 400 steps on `one_target`
   ("ipf"); wall and CPU seconds, beside it the same process again with the cache it filled (later runs);
-  with `--cold-kernels`, where that compile goes per kernel (`baselines.bench.compile_profile`);
+  with `--cold-kernels`, where that compile goes per kernel (`baselines.perf.compile_profile`);
 - the env-only install size (`pip install auv-hunt-env`, no extras): measured with `--install-size` in a
   throwaway venv (written to docs/results/install_size.json), else the figure last written there.
 """
@@ -43,6 +43,8 @@ import auv_hunt_env
 from auv_hunt_env.geometry import Sonar
 from auv_hunt_env.sensing import ray_directions
 from auv_hunt_env.world import World
+
+from .cold import COLD, COLD_TEXT
 
 
 def _random_actions(spaces: dict, n: int, seed: int) -> list[dict]:
@@ -159,41 +161,6 @@ def aec_rate(env, seconds: float, seed: int) -> float:
     return cycles / (time.perf_counter() - start)
 
 
-# the first run after installing: a new process, an empty numba cache
-COLD = {
-    "env": """
-import auv_hunt_env
-env = auv_hunt_env.parallel_env()
-env.reset(seed=0)
-for agent in env.possible_agents:
-    env.action_space(agent).seed(0)
-for _ in range(100):
-    if not env.agents:
-        env.reset()
-    env.step({a: env.action_space(a).sample() for a in env.agents})
-""",
-    "ipf": """
-import auv_hunt_env, baselines
-env = auv_hunt_env.parallel_env("one_target", max_cycles=400)
-policy = baselines.make("ipf", config=env.config)
-obs, _ = env.reset(seed=0)
-policy.reset(seed=0)
-while env.agents:
-    obs, *_ = env.step(policy.act(obs))
-""",
-    "ipf_comparison": """
-import auv_hunt_env, baselines
-env = auv_hunt_env.parallel_env("comparison")
-policy = baselines.make("ipf", config=env.config)
-obs, _ = env.reset(seed=0)
-policy.reset(seed=0)
-while env.agents:
-    obs, *_ = env.step(policy.act(obs))
-""",
-}
-COLD_TEXT = {"env": "import, parallel_env(), reset(), 100 random steps",
-             "ipf": "first IPF episode, one_target, 400 steps",
-             "ipf_comparison": "first IPF episode, comparison, seed 0"}
 ROOT = Path(__file__).resolve().parents[2]  # the checkout (docs/results/, the cold-start PYTHONPATH)
 INSTALL_SIZE = ROOT / "docs" / "results" / "install_size.json"
 
@@ -266,7 +233,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> dict[str, fl
     p.add_argument("--cold", choices=["env", "ipf", "both", "none"], default="env",
                    help="cold start to time in a fresh process with an empty numba cache (default env)")
     p.add_argument("--cold-kernels", action="store_true",
-                   help="then where each cold start's compile goes, per kernel (baselines.bench.compile_profile)")
+                   help="then where each cold start's compile goes, per kernel (baselines.perf.compile_profile)")
     p.add_argument("--install-size", action="store_true",
                    help="measure the env-only install in a throwaway venv (pip install of this checkout)")
     args = p.parse_args(argv)

@@ -1,4 +1,5 @@
-"""Team policies around SB3 models, and episode evaluation (`ChasePolicy` is re-exported from `baselines.scripted`)."""
+"""Team policies around SB3 models, and episode evaluation (`ChasePolicy` is re-exported from
+`baselines.policies.scripted.chase`)."""
 
 from __future__ import annotations
 
@@ -10,8 +11,8 @@ import numpy as np
 
 import auv_hunt_env
 
-from ..rollout import rollout
-from ..scripted.chase import ChasePolicy
+from ...policies.rollout import rollout
+from ...policies.scripted.chase import ChasePolicy
 
 __all__ = ["LearnedPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
 

@@ -21,8 +21,8 @@ from pathlib import Path
 import auv_hunt_env
 from auv_hunt_env.jitcache import on_compile
 
-from . import make, run_episode
-from .bench.spec import DEFAULT_POLICIES
+from .. import make, run_episode
+from ..bench.spec import DEFAULT_POLICIES
 
 __all__ = ["SCRIPTED", "main", "warm"]
 

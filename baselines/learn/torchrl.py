@@ -1,7 +1,7 @@
 """PettingZoo wrappers for libraries that need fixed, flat infos (TorchRL's `PettingZooWrapper`).
 
     from torchrl.envs.libs.pettingzoo import PettingZooWrapper
-    from auv_hunt_env.wrappers import FlatEpisodeInfos
+    from baselines.learn.torchrl import FlatEpisodeInfos
     env = PettingZooWrapper(FlatEpisodeInfos(auv_hunt_env.parallel_env("breakdown")), use_mask=True,
                             done_on_any=False)
     # the episode metrics: td["next", "auv", "info", "episode_success"] etc. where ("next", "done") is set
