@@ -146,3 +146,18 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
         (tmp_path / "m.json").write_text(json.dumps(bad))
         with pytest.raises(ValueError, match=field):
             LearnedPolicy.load(tmp_path / "m.zip")
+
+
+def test_a_model_pickled_before_the_move_loads_fully():
+    """models/ppo_pursuers_comparison.zip pickled `baselines.sb3.features.HuntFeatures` (the package's old path):
+    the trusted full load still finds it, and acts as the safe load does."""
+    from baselines.learn.sb3 import LearnedPolicy
+
+    path = "models/ppo_pursuers_comparison.zip"
+    env = auv_hunt_env.parallel_env("comparison")
+    full = LearnedPolicy.load(path, trust_model_code=True, config=env.config)
+    safe = LearnedPolicy.load(path, config=env.config)
+    assert type(full.model.policy.features_extractor) is HuntFeatures
+    obs, _ = env.reset(seed=0)
+    a, b = full.act(obs), safe.act(obs)
+    np.testing.assert_array_equal(np.stack([a[k] for k in sorted(a)]), np.stack([b[k] for k in sorted(b)]))

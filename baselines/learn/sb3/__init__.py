@@ -7,14 +7,21 @@
 
 from __future__ import annotations
 
+import sys
+
 from auv_hunt_env.extras import require
 
 require("stable_baselines3", "the Stable-Baselines3 adapter (baselines.learn.sb3)")
 
+from . import features as _features  # noqa: E402
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback  # noqa: E402
 from .checkpoint import save_model  # noqa: E402
 from .policy import ALGOS, ChasePolicy, LearnedPolicy, evaluate, load_model, model_paths  # noqa: E402
 from .vec_env import TEAMS, HuntVecEnv, make_vec_env  # noqa: E402
+
+# A model saved before this package moved from `baselines.sb3` (models/ppo_pursuers_comparison.zip) names its
+# pickled feature extractor `baselines.sb3.features.HuntFeatures`: that name stays importable for a trusted load.
+sys.modules.setdefault("baselines.sb3.features", _features)
 
 __all__ = [
     "make_vec_env", "HuntVecEnv", "TEAMS", "LearnedPolicy", "ChasePolicy", "evaluate",
