@@ -1,9 +1,13 @@
-"""Flat, normalised observations and their decoding into named parts.
+"""Flat, normalised observations: their layout, the pursuers' encoder and its decoder.
 
 Every agent of a team has the same layout (parameter sharing needs it).
 Normalisation: positions `p / (size/2) - 1`, relative positions `d / size`,
 velocities `v / vel_scale` (clipped to [-1, 1]), sonar `distance / range`,
 ages and time `t / time_limit`. `ObservationLayout.physical` undoes it.
+
+The tables' columns are named once (`TARGET_COLUMNS`, `TEAMMATE_COLUMNS`, and the column indices below): the
+encoder kernel `fill_pursuers` and the decoder kernel behind `decode_pursuers` (what the scripted teams act on)
+both index by these names.
 """
 
 from __future__ import annotations
@@ -14,15 +18,21 @@ from numba.core import types
 from numba.experimental import structref
 
 from .config import HuntConfig
-from .jit import helper, njit
+from .jit import falses, helper, njit, zeros2
 from .structs import KernelData, constructor, define
 
 __all__ = ["ObservationLayout", "ObservationFill", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS",
-           "target_observations", "fill_pursuers"]
+           "N_TARGET_COLUMNS", "N_TEAMMATE_COLUMNS", "target_observations", "fill_pursuers", "decode_pursuers"]
 
 TARGET_COLUMNS = ("found", "caught", "dx", "dy", "vx", "vy", "age")  # pursuers' view of each target
 TEAMMATE_COLUMNS = ("working", "dx", "dy", "vx", "vy")  # pursuers' view of each other AUV
 PURSUER_COLUMNS = ("sensed", "dx", "dy", "vx", "vy")  # targets' view of each AUV
+
+# column indices of the unpadded tables (module constants: numba compiles them in as literals)
+T_FOUND, T_CAUGHT, T_DX, T_DY, T_VX, T_VY, T_AGE = (TARGET_COLUMNS.index(c) for c in
+                                                    ("found", "caught", "dx", "dy", "vx", "vy", "age"))
+M_WORKING, M_DX, M_DY, M_VX, M_VY = (TEAMMATE_COLUMNS.index(c) for c in ("working", "dx", "dy", "vx", "vy"))
+N_TARGET_COLUMNS, N_TEAMMATE_COLUMNS = len(TARGET_COLUMNS), len(TEAMMATE_COLUMNS)
 
 _BOUNDS = {  # column -> (low, high)
     "found": (0, 1), "caught": (0, 1), "working": (0, 1), "sensed": (0, 1), "age": (0, 1), "present": (0, 1),
@@ -122,6 +132,7 @@ class ObservationLayout:
         self._src = self._dst = self._present = None
         if self.padded:
             self._build_pad_map()
+        self._decode_args: tuple | None = None
 
     def _build_pad_map(self) -> None:
         src, dst, present = [], [], []
@@ -170,6 +181,22 @@ class ObservationLayout:
             inv_tl=1.0 / self.time_limit, o_sonar=start["sonar"], o_targets=start["targets"],
             o_mates=start["teammates"], o_explored=start["explored"], o_time=start["time"], low=self.low,
             high=self.high)
+
+    def decode_args(self) -> tuple[tuple[int, ...], tuple[float, ...]]:
+        """What `decode_pursuers`' kernel reads of this (pursuers') layout: the offsets of position, velocity,
+        sonar, targets, teammates, explored and time, the counts n_rays, real targets, target and teammate
+        table widths, map cells; and the scales (as in `physical`)."""
+        if self._decode_args is None:
+            if self.team != "pursuers":
+                raise ValueError("decode_pursuers decodes the pursuers' observations")
+            pt = self.parts
+            off = tuple(pt[k][0].start for k in ("position", "velocity", "sonar", "targets", "teammates", "explored",
+                                                 "time"))
+            counts = (pt["sonar"][1][0], self.n_targets, pt["targets"][1][1], pt["teammates"][1][1],
+                      pt["explored"][1][0])
+            scales = (self.size_m / 2, self.vel_scale, self.sonar_range, self.size_m, self.time_limit)
+            self._decode_args = (off + counts, scales)
+        return self._decode_args
 
     def space(self) -> spaces.Box:
         return spaces.Box(self.low, self.high, dtype=np.float32)
@@ -262,14 +289,14 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
             else:
                 row[o_sonar + r] = rays[i, r] * inv_range
         for j in range(n_targets):
-            c = o_targets + 7 * j
+            c = o_targets + N_TARGET_COLUMNS * j
             if known[i, j]:
-                row[c], row[c + 1] = 1.0, 1.0 if caught[j] or not free[j] else 0.0
-                row[c + 2], row[c + 3] = kpos[i, j, 0] * inv_size - px, kpos[i, j, 1] * inv_size - py
-                row[c + 4], row[c + 5] = kvel[i, j, 0] * inv_vs, kvel[i, j, 1] * inv_vs
-                row[c + 6] = (time - seen_at[i, j]) * inv_tl
+                row[c + T_FOUND], row[c + T_CAUGHT] = 1.0, 1.0 if caught[j] or not free[j] else 0.0
+                row[c + T_DX], row[c + T_DY] = kpos[i, j, 0] * inv_size - px, kpos[i, j, 1] * inv_size - py
+                row[c + T_VX], row[c + T_VY] = kvel[i, j, 0] * inv_vs, kvel[i, j, 1] * inv_vs
+                row[c + T_AGE] = (time - seen_at[i, j]) * inv_tl
             else:
-                for m in range(7):
+                for m in range(N_TARGET_COLUMNS):
                     row[c + m] = 0.0
         c = o_mates
         m_pos, m_vel, m_working = pos, vel, working
@@ -280,19 +307,96 @@ def fill_pursuers(out, fill, pos, vel, working, rays, knowledge, free, caught, c
             if k == i:
                 continue
             if groups[k] == groups[i]:
-                row[c] = 1.0 if m_working[k] else 0.0
+                row[c + M_WORKING] = 1.0 if m_working[k] else 0.0
                 kx, ky = m_pos[k, 0], m_pos[k, 1]
                 if limits is not None and limits.noisy:
                     kx, ky = kx + limits.mate_noise[i, k, 0], ky + limits.mate_noise[i, k, 1]
-                row[c + 1], row[c + 2] = kx * inv_size - px, ky * inv_size - py
-                row[c + 3], row[c + 4] = m_vel[k, 0] * inv_vs, m_vel[k, 1] * inv_vs
+                row[c + M_DX], row[c + M_DY] = kx * inv_size - px, ky * inv_size - py
+                row[c + M_VX], row[c + M_VY] = m_vel[k, 0] * inv_vs, m_vel[k, 1] * inv_vs
             else:
-                for m in range(5):
+                for m in range(N_TEAMMATE_COLUMNS):
                     row[c + m] = 0.0
-            c += 5
+            c += N_TEAMMATE_COLUMNS
         view = coarse[min(i, coarse.shape[0] - 1)]
         for m in range(view.shape[0]):
             row[o_explored + m] = view[m]
         row[o_time] = time_frac
         for m in range(row.shape[0]):
             row[m] = min(max(row[m], low[m]), high[m])
+
+
+def decode_pursuers(layout: ObservationLayout, batch: np.ndarray, present: np.ndarray, n_auvs: int) -> tuple:
+    """The inverse of `fill_pursuers` for a team: from the (P, size) float64 observations of the `present` AUVs
+    (sorted indices) in `layout` (the pursuers', padded or not), in metres, m/s and seconds:
+    (pos (A, 2), vel (A, 2), working (A,), sonar (P, n_rays), time, found (T,), caught (T,), t_pos (T, 2),
+    t_vel (T, 2), t_age (T,), explored (m, m)). Teammates and targets are as the first observer sees them (its
+    own status from the second observer's row); an AUV without an observation reads as broken; a target's
+    position is its last known absolute one (zeros until found)."""
+    cols, scales = layout.decode_args()
+    return _decode_pursuers(batch, present, n_auvs, cols, *scales)
+
+
+@njit
+def _decode_pursuers(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, time_limit):
+    """`decode_pursuers`' kernel; `cols` and the scales are `ObservationLayout.decode_args()`."""
+    o_pos, o_vel, o_son, o_tg, o_tm, o_ex, o_t, n_rays, n_t, w_tg, w_tm, m = cols
+    P = len(present)
+    pos = zeros2(n_auvs)
+    vel = zeros2(n_auvs)
+    working = falses(n_auvs)
+    own = np.empty((P, 2))
+    for r in range(P):
+        own[r, 0] = (batch[r, o_pos] + 1.0) * half
+        own[r, 1] = (batch[r, o_pos + 1] + 1.0) * half
+    i0 = present[0]
+    k = 0
+    for j in range(n_auvs):  # everyone as seen by the first observer
+        if j == i0:
+            continue
+        c = o_tm + k * w_tm
+        pos[j, 0] = own[0, 0] + batch[0, c + M_DX] * size_m
+        pos[j, 1] = own[0, 1] + batch[0, c + M_DY] * size_m
+        vel[j, 0] = batch[0, c + M_VX] * vel_scale
+        vel[j, 1] = batch[0, c + M_VY] * vel_scale
+        working[j] = batch[0, c + M_WORKING] > 0.5
+        k += 1
+    for r in range(P):
+        i = present[r]
+        pos[i, 0] = own[r, 0]
+        pos[i, 1] = own[r, 1]
+        vel[i, 0] = batch[r, o_vel] * vel_scale
+        vel[i, 1] = batch[r, o_vel + 1] * vel_scale
+    if P > 1:  # i0's own status from the second observer's column
+        c = o_tm + (i0 if i0 < present[1] else i0 - 1) * w_tm
+        working[i0] = batch[1, c + M_WORKING] > 0.5
+    else:
+        working[i0] = True
+    is_present = falses(n_auvs)
+    for r in range(P):
+        is_present[present[r]] = True
+    for j in range(n_auvs):  # a missing auv_j is broken
+        working[j] = working[j] and is_present[j]
+    sonar = np.empty((P, n_rays))
+    for r in range(P):
+        for q in range(n_rays):
+            sonar[r, q] = batch[r, o_son + q] * sonar_range
+    found = np.empty(n_t, np.bool_)
+    caught = np.empty(n_t, np.bool_)
+    t_pos = zeros2(n_t)
+    t_vel = np.empty((n_t, 2))
+    t_age = np.empty(n_t)
+    for j in range(n_t):
+        c = o_tg + j * w_tg
+        found[j] = batch[0, c + T_FOUND] > 0.5
+        caught[j] = batch[0, c + T_CAUGHT] > 0.5 and found[j]
+        if found[j]:
+            t_pos[j, 0] = batch[0, c + T_DX] * size_m + own[0, 0]
+            t_pos[j, 1] = batch[0, c + T_DY] * size_m + own[0, 1]
+        t_vel[j, 0] = batch[0, c + T_VX] * vel_scale
+        t_vel[j, 1] = batch[0, c + T_VY] * vel_scale
+        t_age[j] = batch[0, c + T_AGE] * time_limit
+    explored = np.empty((m, m))
+    for a in range(m):
+        for b in range(m):
+            explored[a, b] = batch[0, o_ex + a * m + b]
+    return pos, vel, working, sonar, batch[0, o_t] * time_limit, found, caught, t_pos, t_vel, t_age, explored

@@ -59,12 +59,14 @@ def test_actions_for_exactly_the_present_agents(name, action_type):
 
 
 def _physical_view(observations, layout, n_auvs):
-    """Reference decoding through `ObservationLayout.physical` (what `decode_team` must reproduce)."""
+    """Reference decoding through `ObservationLayout.physical` (what `decode_team` must reproduce); a padded
+    layout's tables cut to their real rows."""
     present = sorted(int(k.split("_")[1]) for k in observations)
     ph = layout.physical(np.stack([observations[f"auv_{i}"] for i in present]))
     pos = np.zeros((n_auvs, 2))
     others = [j for j in range(n_auvs) if j != present[0]]
-    mates, tg = ph["teammates"], ph["targets"]
+    mates = {c: v[:, :n_auvs - 1] for c, v in ph["teammates"].items()}
+    tg = {c: v[:, :layout.n_targets] for c, v in ph["targets"].items()}
     pos[others] = ph["position"][0] + np.stack([mates["dx"][0], mates["dy"][0]], axis=1)
     pos[present] = ph["position"]
     found = tg["found"][0] > 0.5
@@ -74,8 +76,9 @@ def _physical_view(observations, layout, n_auvs):
             "explored": ph["explored"][0]}
 
 
-def test_decode_team_matches_the_layout():
-    env = auv_hunt_env.parallel_env("two_targets")
+@pytest.mark.parametrize("pad", [{}, {"obs_max_auvs": 8, "obs_max_targets": 3}], ids=["unpadded", "padded"])
+def test_decode_team_matches_the_layout(pad):
+    env = auv_hunt_env.parallel_env("two_targets", **pad)
     layout = auv_hunt_env.ObservationLayout("pursuers", env.config)
     obs, _ = env.reset(seed=2)
     pol = baselines.make("ipf", env.config)

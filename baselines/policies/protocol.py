@@ -3,8 +3,8 @@
 Every team policy (scripted, learned, random) is `reset(seed=None)` plus
 `act(observations) -> actions`, both dicts keyed by agent name (`auv_i`), with
 an action for exactly the agents present in `observations`. Scripted
-policies act on the observations alone, decoded with
-`auv_hunt_env.ObservationLayout("pursuers", config).physical`, plus the static
+policies act on the observations alone, decoded by the env's own decoder
+(`auv_hunt_env.observation.decode_pursuers`, beside the encoder), plus the static
 `HuntConfig`.
 
 Episode loops may pass `policy.act(observations)` straight to `env.step`: the
@@ -24,8 +24,8 @@ import numpy as np
 
 from auv_hunt_env import HuntConfig, ObservationLayout
 from auv_hunt_env.env import DISCRETE_HEADINGS
-from auv_hunt_env.jit import entry, falses, helper, inline, njit, zeros2
-from auv_hunt_env.observation import TARGET_COLUMNS, TEAMMATE_COLUMNS
+from auv_hunt_env.jit import entry, helper, inline, njit, zeros2
+from auv_hunt_env.observation import decode_pursuers
 
 __all__ = ["TeamPolicy", "TeamView", "decode_team", "decode_batch", "to_actions", "check_params", "validate_ranges",
            "DISCRETE_ACTIONS", "mean", "njit", "helper", "inline", "entry"]
@@ -107,20 +107,6 @@ def _present(keys: tuple[str, ...]) -> tuple[np.ndarray, list[str]]:
     return np.array(present, dtype=np.intp), [f"auv_{i}" for i in present]
 
 
-@functools.lru_cache(maxsize=16)
-def _columns(layout: ObservationLayout) -> tuple[tuple[int, ...], tuple[float, ...]]:
-    """Offsets and counts for `_decode`, and the layout's scales (as in `ObservationLayout.physical`)."""
-    if TARGET_COLUMNS != ("found", "caught", "dx", "dy", "vx", "vy", "age") or \
-            TEAMMATE_COLUMNS != ("working", "dx", "dy", "vx", "vy"):
-        raise RuntimeError("observation table columns changed; update _decode")
-    pt = layout.parts
-    off = tuple(pt[k][0].start for k in ("position", "velocity", "sonar", "targets", "teammates", "explored", "time"))
-    counts = (pt["sonar"][1][0], layout.n_targets, pt["targets"][1][1], pt["teammates"][1][1],  # real targets
-              pt["explored"][1][0])
-    scales = (layout.size_m / 2, layout.vel_scale, layout.sonar_range, layout.size_m, layout.time_limit)
-    return off + counts, scales
-
-
 def decode_team(observations: dict[str, np.ndarray], layout: ObservationLayout, n_auvs: int) -> TeamView:
     """Decode a team's observations into one `TeamView`."""
     present, names = _present(tuple(observations))
@@ -131,9 +117,8 @@ def decode_team(observations: dict[str, np.ndarray], layout: ObservationLayout, 
 def decode_batch(batch: np.ndarray, present: np.ndarray, names: list[str], layout: ObservationLayout,
                  n_auvs: int) -> TeamView:
     """`decode_team` of the (P, size) float64 observations of the `present` AUVs (sorted) named `names`."""
-    cols, scales = _columns(layout)
-    pos, vel, working, sonar, time, found, caught, t_pos, t_vel, t_age, explored = _decode(
-        batch, present, n_auvs, cols, *scales)
+    pos, vel, working, sonar, time, found, caught, t_pos, t_vel, t_age, explored = decode_pursuers(
+        layout, batch, present, n_auvs)
     return TeamView(present=present, names=names, pos=pos, vel=vel, working=working, sonar=sonar, time=float(time),
                     t_found=found, t_caught=caught, t_pos=t_pos, t_vel=t_vel, t_age=t_age, explored=explored,
                     acting=working[present], present_pos=pos[present],
@@ -149,74 +134,6 @@ def to_actions(view: TeamView, velocity: np.ndarray, config: HuntConfig) -> dict
         return dict(zip(view.names, d.argmin(axis=1).tolist()))
     a = np.minimum(np.maximum(a, -1.0), 1.0).astype(np.float32)  # np.clip, without its overhead
     return dict(zip(view.names, a))
-
-
-@njit
-def _decode(batch, present, n_auvs, cols, half, vel_scale, sonar_range, size_m, time_limit):
-    """Team view arrays from the (P, size) float64 observations of the `present` AUVs (sorted).
-    `cols` = offsets of position, velocity, sonar, targets, teammates, explored, time and the counts
-    n_rays, n_targets, target columns, teammate columns, map cells (see `_columns`)."""
-    o_pos, o_vel, o_son, o_tg, o_tm, o_ex, o_t, n_rays, n_t, w_tg, w_tm, m = cols
-    P = len(present)
-    pos = zeros2(n_auvs)
-    vel = zeros2(n_auvs)
-    working = falses(n_auvs)
-    own = np.empty((P, 2))
-    for r in range(P):
-        own[r, 0] = (batch[r, o_pos] + 1.0) * half
-        own[r, 1] = (batch[r, o_pos + 1] + 1.0) * half
-    i0 = present[0]
-    k = 0
-    for j in range(n_auvs):  # everyone as seen by the first observer
-        if j == i0:
-            continue
-        c = o_tm + k * w_tm
-        pos[j, 0] = own[0, 0] + batch[0, c + 1] * size_m
-        pos[j, 1] = own[0, 1] + batch[0, c + 2] * size_m
-        vel[j, 0] = batch[0, c + 3] * vel_scale
-        vel[j, 1] = batch[0, c + 4] * vel_scale
-        working[j] = batch[0, c] > 0.5
-        k += 1
-    for r in range(P):
-        i = present[r]
-        pos[i, 0] = own[r, 0]
-        pos[i, 1] = own[r, 1]
-        vel[i, 0] = batch[r, o_vel] * vel_scale
-        vel[i, 1] = batch[r, o_vel + 1] * vel_scale
-    if P > 1:  # i0's own status from the second observer's column
-        c = o_tm + (i0 if i0 < present[1] else i0 - 1) * w_tm
-        working[i0] = batch[1, c] > 0.5
-    else:
-        working[i0] = True
-    is_present = falses(n_auvs)
-    for r in range(P):
-        is_present[present[r]] = True
-    for j in range(n_auvs):  # a missing auv_j is broken
-        working[j] = working[j] and is_present[j]
-    sonar = np.empty((P, n_rays))
-    for r in range(P):
-        for q in range(n_rays):
-            sonar[r, q] = batch[r, o_son + q] * sonar_range
-    found = np.empty(n_t, np.bool_)
-    caught = np.empty(n_t, np.bool_)
-    t_pos = zeros2(n_t)
-    t_vel = np.empty((n_t, 2))
-    t_age = np.empty(n_t)
-    for j in range(n_t):
-        c = o_tg + j * w_tg
-        found[j] = batch[0, c] > 0.5
-        caught[j] = batch[0, c + 1] > 0.5 and found[j]
-        if found[j]:
-            t_pos[j, 0] = batch[0, c + 2] * size_m + own[0, 0]
-            t_pos[j, 1] = batch[0, c + 3] * size_m + own[0, 1]
-        t_vel[j, 0] = batch[0, c + 4] * vel_scale
-        t_vel[j, 1] = batch[0, c + 5] * vel_scale
-        t_age[j] = batch[0, c + 6] * time_limit
-    explored = np.empty((m, m))
-    for a in range(m):
-        for b in range(m):
-            explored[a, b] = batch[0, o_ex + a * m + b]
-    return pos, vel, working, sonar, batch[0, o_t] * time_limit, found, caught, t_pos, t_vel, t_age, explored
 
 
 @njit

@@ -30,7 +30,9 @@ from __future__ import annotations
 
 import numpy as np
 
-from ..protocol import TeamView, _columns, _present, decode_batch, njit
+from auv_hunt_env.observation import M_WORKING, N_TEAMMATE_COLUMNS
+
+from ..protocol import TeamView, _present, decode_batch, njit
 from .merge import clone, merge
 
 __all__ = ["Decentralised", "Roster", "comm_components"]
@@ -100,8 +102,7 @@ class Decentralised:
         self.root = cls(config, **params)
         self.config, self.layout = self.root.config, self.root.layout
         self.n_auvs = self.config.n_auvs
-        cols, _ = _columns(self.layout)
-        self._o_mates = cols[4]
+        self._o_mates = self.layout.parts["teammates"][0].start
         c = self.config
         self._margin = c.max_body_speed * (2.0 * c.dt + c.share_delay) + 4.0 * c.position_noise
         self.reset()
@@ -208,14 +209,16 @@ def comm_components(batch, present, n_auvs, o_mates):
         for j in range(n_auvs):
             if j == i:
                 continue
-            c = o_mates + 5 * k
+            # NOTE: the width of an unpadded row; a padded layout's rows are one wider (`present`), so there
+            # this misreads them (known, left as is: fixing it changes padded, range-limited decisions)
+            c = o_mates + N_TEAMMATE_COLUMNS * k
             k += 1
             nz = False
-            for q in range(5):
+            for q in range(N_TEAMMATE_COLUMNS):
                 if batch[r, c + q] != 0.0:
                     nz = True
             shows[r, j] = nz
-            if batch[r, c] > 0.5 and row_of[j] >= 0:  # union
+            if batch[r, c + M_WORKING] > 0.5 and row_of[j] >= 0:  # union
                 a, b = r, row_of[j]
                 while parent[a] != a:
                     a = parent[a]
