@@ -51,13 +51,13 @@ class PerceptionDataType(types.StructRef):
 
 
 class PerceptionData(KernelData):
-    """`_perceive`'s bundle: `n_auvs`, `comm_range` (m, inf: one group), the capture rule
+    """`_perceive`'s bundle: `n_auvs`, the capture rule
     (`capture_radius2` m^2, `capture_count`, `capture_hold_steps`), `Perception`'s arrays (`rays`,
     `rel`, `d2`, `groups`, `previous_groups`, `hold`, `new_found`, `caught`) and the bundles of the
     modules it chains: `sonar` (`SonarData`), `knowledge` (`KnowledgeData`), `explored` (`MapData`),
     `fill` (`ObservationFill`), `targets` (`TargetData`)."""
 
-    FIELDS = ("n_auvs", "comm_range", "capture_radius2", "capture_count", "capture_hold_steps", "rays", "rel", "d2",
+    FIELDS = ("n_auvs", "capture_radius2", "capture_count", "capture_hold_steps", "rays", "rel", "d2",
               "groups", "previous_groups", "hold", "new_found", "caught", "sonar", "knowledge", "explored", "fill",
               "targets")
 
@@ -100,7 +100,6 @@ class Perception:
                  layout: ObservationLayout, targets: TargetBehaviour | None = None, limits: SensorLimits | None = None):
         self.cfg, self.explored, self.layout, self.targets = cfg, explored, layout, targets
         self.limits = limits if limits is not None else SensorLimits(cfg)
-        self.comm_range = np.inf if cfg.comm_range is None else float(cfg.comm_range)
         n, t = cfg.n_auvs, cfg.n_targets
         self.rays = np.zeros((n + t, cfg.n_rays))
         self.rel, self.d2 = np.zeros((t, n, 2)), np.zeros((t, n))
@@ -110,7 +109,7 @@ class Perception:
         self.observations = np.zeros((n, layout.size), np.float32)
         self._base_shape = (n, layout.base.size)  # the kernel fills the unpadded layout; `layout.pad` pads it
         own = dict(
-            n_auvs=n, comm_range=self.comm_range, capture_radius2=float(cfg.capture_radius ** 2),
+            n_auvs=n, capture_radius2=float(cfg.capture_radius ** 2),
             capture_count=int(cfg.capture_count), capture_hold_steps=int(cfg.capture_hold_steps), rays=self.rays,
             rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups, hold=self.hold,
             new_found=self.new_found, caught=self.caught)
@@ -126,7 +125,7 @@ class Perception:
         self.kernel_data = PerceptionData.adopt(p, own + (s, k, m, f, t))
         # None: a code path this config does not take, so `_perceive` compiles without it (numba prunes the
         # branch on a None argument): the flood fill of finite-range groups, the per-AUV views
-        self._comm = None if cfg.comm_range is None else self.comm_range
+        self._comm = None if cfg.comm_range is None else float(cfg.comm_range)
         self._views = explored.kernel_data if explored.n_views else None
         self._limits = self.limits.kernel_data  # a `LimitsData`, or None: no limit is on, none of their code compiled
         self._delayed = self.limits.kernel_data if delay_steps(cfg) > 0 else None  # the delay ring of shared info
