@@ -122,16 +122,16 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
     extractor or odd kwargs is refused by field."""
     from stable_baselines3 import PPO
 
+    from baselines.identity import config_json
     from baselines.learn.sb3 import LearnedPolicy, make_vec_env
     from baselines.learn.sb3.safe_load import network_json
-    from baselines.learn.sb3.training import config_to_json
 
     cfg = auv_hunt_env.make_scenario("cur5_comparison", max_cycles=20)
     venv = make_vec_env(cfg, n_envs=1)
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, seed=0, device="cpu",
                 policy_kwargs=dict(net_arch=[8], **policy_kwargs(cfg))).learn(32)
     model.save(tmp_path / "m.zip")
-    meta = {"config": config_to_json(venv.config), "policy": network_json(model.policy),
+    meta = {"config": config_json(venv.config), "policy": network_json(model.policy),
             "train": {"algo": "ppo", "team": "pursuers"}}
     assert meta["policy"]["features_extractor"] == {"name": "hunt_features", "kwargs": layout_kwargs(cfg)}
     (tmp_path / "m.json").write_text(json.dumps(meta))

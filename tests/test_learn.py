@@ -11,7 +11,21 @@ import pytest
 import auv_hunt_env
 import baselines
 from auv_hunt_env.rewards import encircle_potential
+from baselines.learn.spaces import team_spaces
 from baselines.policies.rollout import rollout
+
+# the spaces a model must fit ------------------------------------------------------------------------
+
+@pytest.mark.parametrize("kw", [{}, {"action_type": "discrete"}, {"obs_max_auvs": 8, "obs_max_targets": 3},
+                                {"learners": "targets"}])
+def test_team_spaces_are_the_envs(kw):
+    cfg = auv_hunt_env.make_scenario("two_targets", **kw)
+    env = auv_hunt_env.parallel_env(cfg.replace(learners="all"))
+    for team, agent in (("pursuers", "auv_0"), ("targets", "target_0")):
+        obs, act = team_spaces(cfg, team)
+        assert obs == env.observation_space(agent) and act == env.action_space(agent)
+        assert obs.dtype == np.float32 and type(act) is type(env.action_space(agent))
+
 
 # padded observations ----------------------------------------------------------------------------
 
@@ -265,8 +279,8 @@ def test_bc_shuffled_columns_cannot_be_copied():
 def padded_model(tmp_path_factory):
     from stable_baselines3 import PPO
 
+    from baselines.identity import config_json
     from baselines.learn.sb3 import make_vec_env
-    from baselines.learn.sb3.training import config_to_json
 
     d = tmp_path_factory.mktemp("m")
     cfg = auv_hunt_env.make_scenario("cur1_open50", max_cycles=20)
@@ -276,7 +290,7 @@ def padded_model(tmp_path_factory):
     model.save(d / "m.zip")
     from baselines.learn.sb3.safe_load import network_json
 
-    (d / "m.json").write_text(json.dumps({"config": config_to_json(venv.config), "policy": network_json(model.policy),
+    (d / "m.json").write_text(json.dumps({"config": config_json(venv.config), "policy": network_json(model.policy),
                                           "train": {"algo": "ppo", "team": "pursuers"}}))
     return d / "m.zip"
 

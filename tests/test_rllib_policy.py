@@ -16,7 +16,9 @@ torch = pytest.importorskip("torch")
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
 from baselines.bench.atomic import write_json  # noqa: E402
+from baselines.identity import config_json  # noqa: E402
 from baselines.learn.rllib import training as rllib  # noqa: E402
+from baselines.learn.spaces import team_spaces  # noqa: E402
 
 torch.set_num_threads(1)
 ROOT = Path(__file__).resolve().parents[1]
@@ -24,7 +26,7 @@ ROOT = Path(__file__).resolve().parents[1]
 
 def _export(out, cfg, hidden=8, seed=0):
     """A policy in the exported format, written by hand (what export_policy writes from an RLModule)."""
-    obs_space, act_space = rllib.team_spaces(cfg)
+    obs_space, act_space = team_spaces(cfg)
     n_in = obs_space.shape[0]
     n_out = 4 if cfg.action_type == "continuous" else 9
     layers = [{"type": "linear", "in": n_in, "out": hidden}, {"type": "tanh"},
@@ -38,7 +40,7 @@ def _export(out, cfg, hidden=8, seed=0):
     write_json(out / "policy.json", {
         "format": rllib.FORMAT, "module_id": rllib.MODULE_ID, "framework": "torch", "weights": "policy.pt",
         "layers": layers, "output": output, "observation_space": rllib.space_to_json(obs_space),
-        "action_space": rllib.space_to_json(act_space), "config": rllib.config_to_json(cfg)})
+        "action_space": rllib.space_to_json(act_space), "config": config_json(cfg)})
     return out, net
 
 

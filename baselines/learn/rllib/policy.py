@@ -12,7 +12,6 @@ HuntConfig and the training arguments.
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import pickle
 from pathlib import Path
@@ -23,7 +22,9 @@ import numpy as np
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
 
-__all__ = ["FORMAT", "ACTIVATIONS", "space_to_json", "config_to_json", "team_spaces", "build_mlp", "policy_files",
+from ..spaces import team_spaces
+
+__all__ = ["FORMAT", "ACTIVATIONS", "space_to_json", "build_mlp", "policy_files",
            "RLlibPolicy"]
 
 FORMAT = "auv-hunt-env/rllib-policy-v1"
@@ -46,16 +47,6 @@ def space_to_json(space) -> dict[str, Any]:
     if isinstance(space, spaces.Discrete):
         return {"type": "Discrete", "n": int(space.n), "start": int(space.start)}
     raise ValueError(f"space: only Box and Discrete spaces are exported, got {space!r}")
-
-
-def config_to_json(cfg: HuntConfig) -> dict[str, Any]:
-    return json.loads(json.dumps(dataclasses.asdict(cfg), default=list))
-
-
-def team_spaces(cfg: HuntConfig) -> tuple[Any, Any]:
-    """(observation space, action space) of one pursuer for `cfg` (what a policy must fit)."""
-    env = auv_hunt_env.parallel_env(cfg.replace(learners="pursuers"))
-    return env.observation_space("auv_0"), env.action_space("auv_0")
 
 
 def build_mlp(layers: list[dict[str, Any]]):

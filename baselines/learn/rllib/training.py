@@ -26,20 +26,19 @@ import numpy as np
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
 
+from ...identity import config_json
+from ..spaces import team_spaces
 from .policy import (
     ACTIVATIONS,
     FORMAT,
     RLlibPolicy,
     build_mlp,
-    config_to_json,
     policy_files,
     space_to_json,
-    team_spaces,
 )
 
 __all__ = ["ENV_NAME", "MODULE_ID", "FORMAT", "HUNT_METRICS", "env_creator", "register", "policy_mapping_fn",
-           "ppo_config", "export_policy", "policy_files", "RLlibPolicy", "space_to_json", "config_to_json",
-           "team_spaces", "build_mlp"]
+           "ppo_config", "export_policy", "policy_files", "RLlibPolicy", "space_to_json", "build_mlp"]
 # also `HuntMetricsCallback` (module attribute, built on first access: it subclasses Ray's RLlibCallback)
 
 ENV_NAME = "auv_hunt"  # the name registered with ray.tune.registry.register_env
@@ -260,6 +259,6 @@ def export_policy(algo_or_module: Any, out: str | Path, *, config: HuntConfig, m
     write_json(json_path, {
         "format": FORMAT, "module_id": module_id, "framework": "torch", "weights": pt_path.name,
         "layers": layers, "output": output, "observation_space": obs_json, "action_space": act_json,
-        "config": config_to_json(config), **(meta or {}),
+        "config": config_json(config), **(meta or {}),
     })
     return pt_path, json_path

@@ -21,11 +21,11 @@ from typing import Any
 
 import auv_hunt_env
 
+from ... import identity
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
 from .checkpoint import save_checkpoint
 from .imitation import recurrent_kwargs
 from .policy import LearnedPolicy, evaluate, model_paths
-from .training import config_to_json
 from .vec_env import make_vec_env
 
 __all__ = ["train_curriculum", "extractor_kwargs", "curriculum_algo", "plot_curriculum", "stage_success", "EVAL_SEED"]
@@ -112,7 +112,8 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
 
     def record(m) -> dict[str, Any]:
         state["wall_time_s"] = wall_before + time.perf_counter() - t0
-        return {"config": config_to_json(cfg_of(state["stage"])), "train": args | {"team": "pursuers"} | (extra or {}),
+        return {"config": identity.config_json(cfg_of(state["stage"])),
+                "train": args | {"team": "pursuers"} | (extra or {}),
                 "timesteps_done": int(m.num_timesteps), "wall_time_s": state["wall_time_s"],
                 "history": state["history"], "curriculum": state}
 

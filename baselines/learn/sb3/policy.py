@@ -121,7 +121,7 @@ class LearnedPolicy:
 
     def check_fits(self, config: Any, name: str = "model") -> None:
         """`ValueError` naming `name` unless the spaces of its team in `config` are the model's."""
-        from .safe_load import team_spaces
+        from ..spaces import team_spaces
 
         obs_space, act_space = team_spaces(config, self.team or "pursuers")
         if tuple(obs_space.shape) != self.obs_shape or act_space != self.action_space:

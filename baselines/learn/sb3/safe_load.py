@@ -21,10 +21,11 @@ import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
 
-import auv_hunt_env
 from auv_hunt_env import Circle, HuntConfig, MovingCircle, Polygon
 
-__all__ = ["ALGO_DEFAULTS", "ACTIVATIONS", "read_meta", "config_from_json", "team_spaces", "network_json",
+from ..spaces import team_spaces
+
+__all__ = ["ALGO_DEFAULTS", "ACTIVATIONS", "read_meta", "config_from_json", "network_json",
            "load_policy", "MAX_WEIGHTS_BYTES"]
 
 MAX_WEIGHTS_BYTES = 1 << 30
@@ -82,15 +83,6 @@ def config_from_json(d: dict) -> HuntConfig:
         return HuntConfig(**fields)
     except (TypeError, KeyError) as e:
         raise ValueError(f"config: {e}") from None
-
-
-def team_spaces(cfg: HuntConfig, team: str):
-    """(observation space, action space) of `team` in `cfg`."""
-    env = auv_hunt_env.parallel_env(cfg.replace(learners="all"))
-    agent = "auv_0" if team == "pursuers" else "target_0"
-    spaces = env.observation_space(agent), env.action_space(agent)
-    env.close()
-    return spaces
 
 
 def network_json(policy: Any) -> dict:

@@ -27,7 +27,7 @@ from .policy import ALGOS, LearnedPolicy, _algo_class, evaluate, model_paths
 from .vec_env import TEAMS, make_vec_env
 
 __all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "pursuer_policy", "make_opponent", "train",
-           "config_to_json", "plot_curve"]
+           "plot_curve"]
 
 TRAIN_SCENARIOS = auv_hunt_env.TRAINING_SCENARIOS  # the env's scenarios for learning from scratch
 
@@ -52,10 +52,6 @@ def make_opponent(name: str, cfg) -> tuple[Any, str]:
         return pursuer_policy(name, cfg), name
     except ValueError as e:
         raise ValueError(f"opponent: cannot make {name!r}: {e}") from None
-
-
-def config_to_json(cfg) -> dict[str, Any]:
-    return identity.config_json(cfg)
 
 
 def plot_curve(history: list[dict], path: Path, title: str) -> None:
@@ -108,7 +104,7 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
     checkpoint.check_writable(zip_path.parent, out)
     prior = None
     if resume and zip_path.exists():  # checked before anything is built or written
-        prior = checkpoint.check_resume(zip_path, json_path, args, config_to_json(cfg))
+        prior = checkpoint.check_resume(zip_path, json_path, args, identity.config_json(cfg))
         if not trust_model_code:
             raise ValueError(f"--resume loads the full SB3 object of {zip_path}, which runs code stored in the file; "
                              "pass --trust-model-code (trust_model_code=True) if it is your own checkpoint")
@@ -143,7 +139,7 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
     t0 = time.perf_counter()
 
     def record(model_now) -> dict[str, Any]:
-        return {"config": config_to_json(cfg), "train": args, "timesteps_done": int(model_now.num_timesteps),
+        return {"config": identity.config_json(cfg), "train": args, "timesteps_done": int(model_now.num_timesteps),
                 "wall_time_s": wall_before + time.perf_counter() - t0, "history": history}
 
     def save(m) -> None:
