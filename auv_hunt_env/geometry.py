@@ -12,11 +12,9 @@ import math
 from dataclasses import dataclass
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
-from .jit import entry, helper, njit
-from .structs import KernelData, LazyBundle, constructor, define
+from .jit import entry, helper
+from .structs import KernelData, LazyBundle, bundle
 
 __all__ = ["PolygonSet", "Sonar", "SonarData", "covered", "nearest_surface", "near_circles", "ray_directions",
            "cast_rays"]
@@ -95,11 +93,6 @@ def ray_directions(n_rays: int) -> np.ndarray:
     return np.stack([np.cos(a), np.sin(a)], axis=1)
 
 
-@structref.register
-class SonarDataType(types.StructRef):
-    """numba type of `SonarData`."""
-
-
 class SonarData(KernelData):
     """What `cast_rays` reads of a `Sonar`: ray directions (R, 2), range and area size (m), and the
     static polygons' edge arrays (`PolygonSet`: edges, normals, offsets, starts, ends, centres, radii)."""
@@ -107,15 +100,7 @@ class SonarData(KernelData):
     FIELDS = ("dirs", "max_range", "size", "edges", "normals", "offsets", "starts", "ends", "centres", "radii")
 
 
-make_sonar_data = constructor(SonarData, SonarDataType)
-
-
-@njit
-def _new_sonar_data(*fields):
-    return make_sonar_data(fields)
-
-
-define(SonarData, SonarDataType, _new_sonar_data)
+make_sonar_data = bundle(SonarData)
 
 
 class Sonar:

@@ -18,19 +18,12 @@ when every limit is off (the default), so that their limit code is not even comp
 from __future__ import annotations
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .jit import njit
-from .structs import KernelData, constructor, define
+from .structs import KernelData, bundle
 
 __all__ = ["SensorLimits", "LimitsData", "delay_steps", "remember"]
-
-
-@structref.register
-class LimitsDataType(types.StructRef):
-    """numba type of `LimitsData`."""
 
 
 class LimitsData(KernelData):
@@ -44,15 +37,7 @@ class LimitsData(KernelData):
               "hist_pos", "hist_vel", "hist_working", "hist_known", "hist_kpos", "hist_kvel", "hist_seen")
 
 
-make_limits_data = constructor(LimitsData, LimitsDataType)
-
-
-@njit
-def _new_limits_data(*fields):
-    return make_limits_data(fields)
-
-
-define(LimitsData, LimitsDataType, _new_limits_data)
+make_limits_data = bundle(LimitsData)
 
 
 def delay_steps(cfg: HuntConfig) -> int:

@@ -14,12 +14,10 @@ from __future__ import annotations
 
 import numpy as np
 from gymnasium import spaces
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .jit import falses, helper, njit, zeros2
-from .structs import KernelData, constructor, define
+from .structs import KernelData, bundle
 
 __all__ = ["ObservationLayout", "ObservationFill", "TARGET_COLUMNS", "TEAMMATE_COLUMNS", "PURSUER_COLUMNS",
            "N_TARGET_COLUMNS", "N_TEAMMATE_COLUMNS", "target_observations", "fill_pursuers", "decode_pursuers"]
@@ -40,11 +38,6 @@ _BOUNDS = {  # column -> (low, high)
 }
 
 
-@structref.register
-class ObservationFillType(types.StructRef):
-    """numba type of `ObservationFill`."""
-
-
 class ObservationFill(KernelData):
     """The pursuers' layout for `fill_pursuers`: inverse scales of positions (`inv_size`), velocities
     (`inv_vs`), sonar (`inv_range`) and times (`inv_tl`), the start of each part (`o_sonar`, `o_targets`,
@@ -54,15 +47,7 @@ class ObservationFill(KernelData):
               "low", "high")
 
 
-make_observation_fill = constructor(ObservationFill, ObservationFillType)
-
-
-@njit
-def _new_observation_fill(*fields):
-    return make_observation_fill(fields)
-
-
-define(ObservationFill, ObservationFillType, _new_observation_fill)
+make_observation_fill = bundle(ObservationFill)
 
 
 class ObservationLayout:

@@ -14,8 +14,6 @@ arrays and, as named fields, the bundle of each module it chains.
 from __future__ import annotations
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .geometry import Sonar, SonarData, cast_rays, make_sonar_data
@@ -37,17 +35,12 @@ from .sensing import (
     pair_offsets,
     sense_targets,
 )
-from .structs import KernelData, constructor, define
+from .structs import KernelData, bundle
 from .targets import TargetBehaviour, TargetData, idle_target_fields, make_target_data, target_demands
 
 __all__ = ["Perception", "PerceptionData"]
 
 _NO_PLAN = np.zeros((0, 2))  # no planned target demands
-
-
-@structref.register
-class PerceptionDataType(types.StructRef):
-    """numba type of `PerceptionData`."""
 
 
 class PerceptionData(KernelData):
@@ -62,15 +55,7 @@ class PerceptionData(KernelData):
               "targets")
 
 
-make_perception_data = constructor(PerceptionData, PerceptionDataType)
-
-
-@njit
-def _new_perception_data(*fields):
-    return make_perception_data(fields)
-
-
-define(PerceptionData, PerceptionDataType, _new_perception_data)
+make_perception_data = bundle(PerceptionData)
 _OWN = PerceptionData.FIELDS[:-5]  # Perception's own fields; then the five bundles of the modules it chains
 
 

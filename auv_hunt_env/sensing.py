@@ -8,13 +8,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .geometry import PolygonSet, covered, ray_directions  # ray_directions: re-exported (its old home)
 from .jit import entry, helper, inline, njit
-from .structs import KernelData, LazyBundle, constructor, define
+from .structs import KernelData, LazyBundle, bundle
 
 __all__ = ["ray_directions", "pair_offsets", "comm_groups", "ExploredMap", "MapData", "TeamKnowledge",
            "KnowledgeData", "sense_targets", "mark_explored", "merge_views", "mark_group_views"]
@@ -56,11 +54,6 @@ def comm_groups(pos: np.ndarray, working: np.ndarray, comm_range: float) -> np.n
     return label
 
 
-@structref.register
-class MapDataType(types.StructRef):
-    """numba type of `MapData`."""
-
-
 class MapData(KernelData):
     """What the marking kernels read and update of an `ExploredMap`.
 
@@ -75,15 +68,7 @@ class MapData(KernelData):
               "explored", "coarse_explored", "coarse", "views", "view_counts", "view_coarse")
 
 
-make_map_data = constructor(MapData, MapDataType)
-
-
-@njit
-def _new_map_data(*fields):
-    return make_map_data(fields)
-
-
-define(MapData, MapDataType, _new_map_data)
+make_map_data = bundle(MapData)
 
 
 class ExploredMap:
@@ -172,26 +157,13 @@ class ExploredMap:
         return self._coarse
 
 
-@structref.register
-class KnowledgeDataType(types.StructRef):
-    """numba type of `KnowledgeData`."""
-
-
 class KnowledgeData(KernelData):
     """A `TeamKnowledge`'s arrays (updated in place by `sense_targets`) and its `range2` (m^2)."""
 
     FIELDS = ("range2", "found", "sensed", "known", "pos", "vel", "seen_at")
 
 
-make_knowledge_data = constructor(KnowledgeData, KnowledgeDataType)
-
-
-@njit
-def _new_knowledge_data(*fields):
-    return make_knowledge_data(fields)
-
-
-define(KnowledgeData, KnowledgeDataType, _new_knowledge_data)
+make_knowledge_data = bundle(KnowledgeData)
 
 
 class TeamKnowledge:

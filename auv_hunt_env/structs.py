@@ -2,22 +2,17 @@
 
 A compiled kernel that needs a module's data takes that module's bundle, one argument with named
 fields (`sonar.dirs`, `knowledge.seen_at`, ...), instead of a run of positional arguments whose order
-was the only contract. Each module defines its bundle next to the kernels that read it:
-
-    @structref.register
-    class SonarDataType(types.StructRef):
-        pass
+was the only contract. Each module defines its bundle next to the kernels that read it, in two statements:
 
     class SonarData(KernelData):
         FIELDS = ("dirs", "max_range", ...)
 
-    make_sonar_data = constructor(SonarData, SonarDataType)
+    make_sonar_data = bundle(SonarData)
 
-    @njit  # auv_hunt_env.jit.njit
-    def _new_sonar_data(*fields):
-        return make_sonar_data(fields)
-
-    define(SonarData, SonarDataType, _new_sonar_data)
+`bundle` does the set-up once for every bundle class: it registers the numba type `SonarDataType` (a
+`types.StructRef`, placed in the class's module), binds boxing, gives the class its cached constructor
+(`_new_sonar_data`, also in that module) and returns the intrinsic `make_sonar_data(fields)` for kernels
+that build bundles themselves (`perception._new_bundles`).
 
 `SonarData.build(dirs=..., max_range=..., ...)` makes one: every field named, none missing. Arrays
 are shared, not copied, so kernels update the owner's arrays in place. An object whose kernels read a
@@ -34,6 +29,9 @@ second each on the first run). Copies and pickles rebuild the bundle from its fi
 
 from __future__ import annotations
 
+import re
+import sys
+import types as pytypes
 from collections.abc import Callable
 from typing import Any, ClassVar
 
@@ -42,7 +40,7 @@ from numba.core.extending import intrinsic
 from numba.experimental import structref
 from numba.experimental.jitclass.base import imp_dtor
 
-__all__ = ["KernelData", "LazyBundle", "define", "constructor"]
+__all__ = ["KernelData", "LazyBundle", "bundle", "define", "constructor"]
 
 
 class KernelData(structref.StructRefProxy):
@@ -142,3 +140,32 @@ def constructor(cls: type[KernelData], typeclass: type[types.StructRef]):
         return inst_type(fields), codegen
 
     return make
+
+
+def bundle(cls: type[KernelData]):
+    """Set up bundle class `cls` (see the module docstring): register its numba type `<Name>Type`, bind
+    boxing, give it its cached constructor `_new_<name>` (both placed in `cls`'s module, where numba's cache
+    and pickles find them by name) and return the intrinsic `make(fields)` (`constructor(cls, <Name>Type)`)."""
+    from .jit import njit
+
+    module = sys.modules[cls.__module__]
+    name = cls.__name__
+    typeclass = structref.register(type(f"{name}Type", (types.StructRef,), {
+        "__module__": cls.__module__, "__qualname__": f"{name}Type", "__doc__": f"numba type of `{name}`."}))
+    make = constructor(cls, typeclass)
+    # the constructor's code, as its own function of `cls`'s module: numba keys its cache by that module's
+    # file (so an edit of the FIELDS there recompiles it) and the function's name
+    new_name = "_new_" + re.sub(r"(?<!^)(?=[A-Z])", "_", name).lower()
+    code = _new.__code__.replace(co_filename=module.__file__, co_name=new_name, co_qualname=new_name) \
+        if sys.version_info >= (3, 11) else _new.__code__.replace(co_filename=module.__file__, co_name=new_name)
+    func = pytypes.FunctionType(code, {"make": make, "__name__": cls.__module__}, new_name)
+    func.__module__, func.__qualname__ = cls.__module__, new_name
+    new = njit(func)
+    setattr(module, typeclass.__name__, typeclass)
+    setattr(module, new_name, new)
+    define(cls, typeclass, new)
+    return make
+
+
+def _new(*fields):  # the code of each bundle's constructor (`bundle`); `make` is that bundle's intrinsic
+    return make(fields)  # noqa: F821

@@ -5,13 +5,11 @@ from __future__ import annotations
 import math
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .jit import helper, njit
 from .rules import sort_prefix
-from .structs import KernelData, LazyBundle, constructor, define
+from .structs import KernelData, LazyBundle, bundle
 
 __all__ = ["TargetBehaviour", "TargetData", "widest_gap_bisector", "target_demands", "idle_target_fields"]
 
@@ -42,11 +40,6 @@ def _bisect_widest_gap(ang: np.ndarray, n: int) -> float:
     return ang[k] + best / 2
 
 
-@structref.register
-class TargetDataType(types.StructRef):
-    """numba type of `TargetData`."""
-
-
 class TargetData(KernelData):
     """What `target_demands` reads of a `TargetBehaviour`: each target's wander `heading` (rad) and `speed`
     (T,) (updated in place), the sensing `range2` (m^2), `flee_speed` and `wander_speed` (m/s)."""
@@ -54,15 +47,7 @@ class TargetData(KernelData):
     FIELDS = ("heading", "speed", "range2", "flee_speed", "wander_speed")
 
 
-make_target_data = constructor(TargetData, TargetDataType)
-
-
-@njit
-def _new_target_data(*fields):
-    return make_target_data(fields)
-
-
-define(TargetData, TargetDataType, _new_target_data)
+make_target_data = bundle(TargetData)
 
 
 class TargetBehaviour:
