@@ -1,18 +1,21 @@
-"""The paper's scenarios (Section 3) as named config factories.
+"""The paper's scenarios (Section 3) as named config factories, and their registry.
 
 Each factory takes `HuntConfig` overrides and returns a validated config.
 Fixed layouts (3.1-3.3) are our own drawings in the spirit of the paper's
 figures (which give no coordinates); 3.4's scenarios draw everything per seed.
+`register_scenario(name, factory)` adds one (also as the PettingZoo id `auv_hunt/NAME-v0`).
 """
 
 from __future__ import annotations
 
+import re
 from collections.abc import Callable
 from typing import Any
 
 from .config import Circle, HuntConfig, MovingCircle, Polygon
 
-__all__ = ["SCENARIOS", "TRAINING_SCENARIOS", "CURRICULUM", "make_scenario"]
+__all__ = ["SCENARIOS", "TRAINING_SCENARIOS", "CURRICULUM", "make_scenario", "register_scenario", "REGISTRY_ID",
+           "REGISTRY_IDS"]
 
 _ROW4 = ((44.0, 12.0), (54.0, 12.0), (64.0, 12.0), (74.0, 12.0))
 _ROW6 = ((34.0, 12.0), (44.0, 12.0), (54.0, 12.0), (64.0, 12.0), (74.0, 12.0), (84.0, 12.0))
@@ -152,3 +155,82 @@ def make_scenario(name: str, **overrides: Any) -> HuntConfig:
     if factory is None:
         raise ValueError(f"scenario must be one of {sorted(SCENARIOS) + sorted(TRAINING_SCENARIOS)}, got {name!r}")
     return factory(**overrides)
+
+
+# --- the registry: names, PettingZoo ids ------------------------------------------------------------
+
+REGISTRY_ID = "auv_hunt/AUVHunt-v0"  # the default scenario ("comparison")
+# One id per scenario, e.g. "auv_hunt/comparison-v0", "auv_hunt/hunt_corners-v0" (README, "Version history").
+REGISTRY_IDS: dict[str, str] = {}
+_NAME = re.compile(r"[a-z][a-z0-9_]*")  # an id's name part: lowercase, digits, underscores
+
+
+def register_scenario(name: str, factory: Callable[..., HuntConfig] | HuntConfig, *, training: bool = False) -> None:
+    """Add scenario `name`: `make_scenario(name, **overrides)`, `parallel_env(name)` and the PettingZoo ids
+    `auv_hunt/NAME-v0` (parallel and AEC) then build it. `factory(**overrides) -> HuntConfig`, or a
+    `HuntConfig` (its `replace(**overrides)`); the configs it makes carry `scenario=name`. `training`: list it
+    in `TRAINING_SCENARIOS` (tasks for learning) instead of `SCENARIOS`. `ValueError` for a name that is not
+    lowercase letters, digits and underscores (starting with a letter), one already registered, or a factory
+    that does not make a valid `HuntConfig`. Register in a module the worker processes import too (the
+    benchmark's process pool may start fresh interpreters)."""
+    if not isinstance(name, str) or not _NAME.fullmatch(name):
+        raise ValueError(f"scenario name must be lowercase letters, digits and underscores, starting with a letter "
+                         f"(it becomes the id auv_hunt/NAME-v0), got {name!r}")
+    if name in SCENARIOS or name in TRAINING_SCENARIOS:
+        raise ValueError(f"scenario {name!r} is already registered")
+    if isinstance(factory, HuntConfig):
+        base = factory
+
+        def factory(**overrides: Any) -> HuntConfig:
+            return base.replace(**overrides)
+    elif not callable(factory):
+        raise ValueError(f"scenario {name!r}: factory must be a callable returning a HuntConfig, or a HuntConfig; "
+                         f"got {factory!r}")
+    make = _named(name, factory)
+    try:
+        make()  # a factory that fails, or makes no HuntConfig, is refused now, not at its first use
+    except ValueError as e:
+        msg = str(e) if str(e).startswith(f"scenario {name!r}") else f"scenario {name!r}: {e}"
+        raise ValueError(msg) from None
+    (TRAINING_SCENARIOS if training else SCENARIOS)[name] = make
+    _register_ids(name)
+
+
+def _named(name: str, factory: Callable[..., HuntConfig]) -> Callable[..., HuntConfig]:
+    def make(**overrides: Any) -> HuntConfig:
+        try:
+            cfg = factory(**overrides)
+        except TypeError as e:
+            raise ValueError(f"scenario {name!r}: {e}") from None
+        if not isinstance(cfg, HuntConfig):
+            raise ValueError(f"scenario {name!r}: its factory must return a HuntConfig, got {type(cfg).__name__}")
+        return cfg if cfg.scenario == name else cfg.replace(scenario=name)
+
+    make.__doc__ = factory.__doc__
+    return make
+
+
+def _register_id(env_id: str, kwargs: dict) -> None:
+    """`env_id` (parallel and AEC) with PettingZoo's registry where the installed version has one, through this
+    package's own entry points (`auv_hunt_env:parallel_env`, `auv_hunt_env:env`):
+    `pettingzoo.env_registry.make("parallel", "auv_hunt/one_target-v0", max_cycles=400)`. Neither PettingZoo 1.28
+    nor Gymnasium 1.x discovers packages through entry-point groups, so the ids exist once `auv_hunt_env` is
+    imported (a registered scenario's once it is registered)."""
+    try:
+        from pettingzoo.env_registry.registration import aec_registry, parallel_registry, register
+    except ImportError:  # PettingZoo without a registry
+        return
+    if env_id not in parallel_registry:
+        register("parallel", env_id, entry_point="auv_hunt_env:parallel_env", kwargs=kwargs)
+    if env_id not in aec_registry:
+        register("aec", env_id, entry_point="auv_hunt_env:env", kwargs=kwargs)
+
+
+def _register_ids(name: str) -> None:
+    REGISTRY_IDS[name] = f"auv_hunt/{name}-v0"
+    _register_id(REGISTRY_IDS[name], {"scenario": name})
+
+
+_register_id(REGISTRY_ID, {})
+for _name in (*SCENARIOS, *TRAINING_SCENARIOS):
+    _register_ids(_name)
