@@ -5,6 +5,8 @@
     auv-hunt render --out fig.png ...        = python scripts/render_episode.py ... (baselines.bench.render.main)
     auv-hunt bench-env --runs 5 ...          = python scripts/bench_env.py ...      (baselines.perf.speed.main)
     auv-hunt warmup [--policies ipf,pf]      compile the kernels into numba's cache (baselines.perf.warmup.main)
+    auv-hunt sweep --sweep comm_range ...    = python scripts/sweep.py ...          (baselines.bench.sweep.main)
+    auv-hunt calibrate --trials 40 ...       = python scripts/calibrate.py ...      (baselines.bench.calibrate.main)
     auv-hunt demo [--scenario one_target]    one IPF episode, its metrics and last frame (baselines.bench.demo.main)
 
 `auv-hunt SUBCOMMAND --help` lists every flag. Each subcommand's module is imported only when it runs, so
@@ -27,6 +29,10 @@ COMMANDS: dict[str, tuple[str, str, str]] = {
     "bench-env": ("baselines.perf.speed", "main",
                   "env steps/s against its floor and MPE2, AEC cycles/s, cold compile, install size"),
     "warmup": ("baselines.perf.warmup", "main", "compile the numba kernels into numba's cache ahead of a run"),
+    "sweep": ("baselines.bench.sweep", "main",
+              "one config field over a grid and seeds: success and hunting time with 95% intervals"),
+    "calibrate": ("baselines.bench.calibrate", "main",
+                  "Optuna's TPE over IPF's degree weights on calibration seeds (100000+), resumable"),
     "demo": ("baselines.bench.demo", "main", "one episode of the paper's IPF: its metrics and last frame (PNG)"),
 }
 

@@ -5,7 +5,7 @@
     python scripts/calibrate.py --trials 60 --out docs/results/calibration
 
 Writes OUT/study.journal (the resumable study), OUT/trials.csv and OUT/calibration.json.
-Logic: baselines/bench/calibrate.py.
+Logic: baselines/bench/calibrate.py; the same as `auv-hunt calibrate`.
 """
 
 import sys

@@ -6,7 +6,7 @@
     python scripts/sweep.py --resume                         # continue an interrupted run
 
 Writes OUT/<sweep>.json, OUT/<sweep>.png and the episode log OUT/<sweep>.jsonl (default OUT:
-docs/results/sweeps). Logic: baselines/bench/sweep.py.
+docs/results/sweeps). Logic: baselines/bench/sweep.py; the same as `auv-hunt sweep`.
 """
 
 import sys

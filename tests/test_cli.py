@@ -13,7 +13,8 @@ import pytest
 from baselines import cli
 
 ROOT = Path(__file__).resolve().parents[1]
-SCRIPTS = {"benchmark": "benchmark.py", "train": "train.py", "render": "render_episode.py", "bench-env": "bench_env.py"}
+SCRIPTS = {"benchmark": "benchmark.py", "train": "train.py", "render": "render_episode.py", "bench-env": "bench_env.py",
+           "sweep": "sweep.py", "calibrate": "calibrate.py"}  # every script with its own command line
 
 
 def _flags(text: str) -> set[str]:
@@ -62,3 +63,25 @@ def test_console_script_declared_and_python_m():
     proc = subprocess.run([sys.executable, "-m", "baselines", "--help"], capture_output=True, text=True, timeout=120,
                           cwd=ROOT)
     assert proc.returncode == 0 and "benchmark" in proc.stdout
+
+
+def test_every_script_with_a_command_line_has_its_subcommand():
+    """scripts/ holds the subcommands' command lines (SCRIPTS) and tools that are not the product's commands."""
+    tools = {"bench_train.py", "soak.py", "train_curriculum.py", "train_rllib.py"}
+    assert {p.name for p in (ROOT / "scripts").glob("*.py")} == set(SCRIPTS.values()) | tools
+
+
+def test_sweep_subcommand_runs(tmp_path, capsys):
+    args = ["--sweep", "comm_range", "--scenario", "one_target", "--episodes", "1", "--workers", "1",
+            "--max-cycles", "5", "--out", str(tmp_path), "--quiet"]
+    assert cli.main(["sweep", *args]) == 0
+    saved = json.loads((tmp_path / "comm_range.json").read_text())
+    assert saved["field"] == "comm_range" and saved["episodes"] == 1
+    assert cli.main(["sweep", "--sweep", "nope", "--out", str(tmp_path), "--quiet"]) == 1
+    assert "auv-hunt sweep: error: --sweep must be one of" in capsys.readouterr().err
+
+
+def test_calibrate_subcommand_reports_errors(tmp_path, capsys):
+    pytest.importorskip("optuna")
+    assert cli.main(["calibrate", "--seed", "1000", "--out", str(tmp_path), "--quiet"]) == 1
+    assert "auv-hunt calibrate: error: --seed must be >= 100000" in capsys.readouterr().err

@@ -176,9 +176,9 @@ def _recheck(study, seed: int, episodes: int, workers: int, top: int, quiet: boo
     return res
 
 
-def main(argv: list[str] | None = None) -> dict:
-    """Command-line entry point of scripts/calibrate.py."""
-    p = argparse.ArgumentParser(prog="calibrate.py", description=__doc__.split("\n\n")[0])
+def main(argv: list[str] | None = None, prog: str = "calibrate.py") -> dict:
+    """Command-line entry point of scripts/calibrate.py and `auv-hunt calibrate`."""
+    p = argparse.ArgumentParser(prog=prog, description=__doc__.split("\n\n")[0])
     p.add_argument("--trials", type=int, default=40, help="Optuna trials (default 40)")
     p.add_argument("--episodes", type=int, default=20, help="calibration episodes per trial (default 20)")
     p.add_argument("--seed", type=int, default=MIN_SEED, help=f"first calibration seed (>= {MIN_SEED})")

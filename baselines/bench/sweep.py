@@ -224,8 +224,9 @@ def plot_sweep(summary: dict, sweep: Sweep, path: Path) -> None:
     plt.close(fig)
 
 
-def main(argv: list[str] | None = None) -> dict:
-    p = argparse.ArgumentParser(prog="sweep.py", description="Policies over a grid of one config field.")
+def main(argv: list[str] | None = None, prog: str = "sweep.py") -> dict:
+    """Command-line entry point of scripts/sweep.py and `auv-hunt sweep`."""
+    p = argparse.ArgumentParser(prog=prog, description="Policies over a grid of one config field.")
     p.add_argument("--sweep", default="all", help=f"one of {', '.join(SWEEPS)} or all (default)")
     p.add_argument("--scenario", default="comparison")
     p.add_argument("--episodes", type=int, default=20, help="episodes per point (default 20)")
