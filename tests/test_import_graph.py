@@ -149,6 +149,31 @@ def test_the_env_never_imports_baselines(graph):
                 assert not any(n.partition(".")[0] == "baselines" for n in names), (path.name, names)
 
 
+def _room(module: str) -> str:
+    """`env` for auv_hunt_env, else the room of baselines (`policies`, `bench`, ...; `facade` for baselines)."""
+    parts = module.split(".")
+    return "env" if parts[0] == "auv_hunt_env" else parts[1] if len(parts) > 1 else "facade"
+
+
+# the arrows between rooms that docs/design.md draws ("Layout"); `cli` reaches the others by name at run time
+ROOMS = {
+    "env": set(),
+    "policies": {"env"},
+    "facade": {"policies"},
+    "identity": {"env"},
+    "bench": {"env", "facade", "identity", "policies"},
+    "perf": {"env", "facade", "bench"},
+    "learn": {"env", "facade", "identity", "policies", "bench"},
+    "cli": {"env", "identity"},
+    "__main__": {"cli"},
+}
+
+
+def test_rooms_import_only_downwards(graph):
+    arrows = {(_room(m), _room(t)) for m, ts in graph.items() for t in ts if _room(m) != _room(t)}
+    assert {a for a in arrows if a[1] not in ROOMS.get(a[0], set())} == set()
+
+
 def test_the_facade_and_the_registry_import_no_heavy_code(graph):
     """`import baselines` reaches the policy API only: no benchmark, learner or speed module (the registry's
     entries are `"module:attr"` strings)."""

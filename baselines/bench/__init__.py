@@ -18,6 +18,9 @@ One module per job; imports go one way
   figures  the PNG figures (matplotlib; imported only when drawing)
   atomic   crash-safe file writes
   run      `run_benchmark`, `main`
+  sweep    scripts/sweep.py: one config field over a grid and seeds
+  render   scripts/render_episode.py: one episode at its stages, a GIF
+  demo     `auv-hunt demo`: the env's demo episode played by IPF
 """
 
 from __future__ import annotations
