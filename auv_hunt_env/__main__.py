@@ -18,13 +18,13 @@ from typing import Any
 
 
 def main(argv: list[str] | None = None, prog: str = "python -m auv_hunt_env",
-         team_policy: tuple[str, Callable[[Any], Any]] | None = None) -> int:
+         team_policy: tuple[str, Callable[[Any], Any]] | None = None, description: str | None = None) -> int:
     """Run the demo; `team_policy` = (name, factory(config) -> team policy) plays the pursuers (default: seeded
-    random actions)."""
+    random actions); `description`: the help's text (default: this module's docstring)."""
     import auv_hunt_env
 
     names = sorted(auv_hunt_env.SCENARIOS) + sorted(auv_hunt_env.TRAINING_SCENARIOS)
-    ap = argparse.ArgumentParser(prog=prog, description=__doc__,
+    ap = argparse.ArgumentParser(prog=prog, description=description or __doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default="one_target", help=f"one of {', '.join(names)} (default one_target)")
     ap.add_argument("--seed", type=int, default=0, help="episode seed, 0 .. 2**32-1 (default 0)")

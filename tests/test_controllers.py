@@ -1,5 +1,8 @@
 """Scripted team policies: registry, assignment, PSO determinism, and IPF solving the paper's scenarios."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
@@ -39,6 +42,31 @@ def test_register_adds_a_factory():
         del baselines.REGISTRY["still"]
     with pytest.raises(ValueError, match="factory must be callable"):
         baselines.register("x", 3)
+
+
+def test_the_registry_is_lazy():
+    """Entries are "module:attr" paths, imported when `make` first builds the policy: `import baselines` and a
+    scripted policy load no learner, benchmark or torch code."""
+    assert all(isinstance(v, str) for v in baselines.REGISTRY.values())
+    baselines.register("still2", "baselines.policies.scripted.factories:random")
+    try:
+        assert type(baselines.make("still2", "one_target")).__name__ == "RandomPolicy"
+    finally:
+        del baselines.REGISTRY["still2"]
+    for bad in ("no_colon", "a.b:", ":attr", "a b:c", "a:b-c"):
+        with pytest.raises(ValueError, match="'module:attr' path"):
+            baselines.register("x", bad)
+    baselines.register("missing", "baselines.no_such_module:make")
+    try:
+        with pytest.raises(ModuleNotFoundError):
+            baselines.make("missing", "one_target")
+    finally:
+        del baselines.REGISTRY["missing"]
+    code = ("import sys, baselines; baselines.make('ipf', 'one_target'); print(sorted({m.split('.')[0] if "
+            "m.split('.')[0] != 'baselines' else '.'.join(m.split('.')[:2]) for m in sys.modules if m.split('.')[0] "
+            "in ('baselines', 'torch', 'stable_baselines3', 'ray', 'matplotlib')}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
+    assert out.split() == ["['baselines',", "'baselines.policies']"], out
 
 
 @pytest.mark.parametrize("name", NAMES)

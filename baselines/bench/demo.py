@@ -11,4 +11,5 @@ __all__ = ["main"]
 
 
 def main(argv: list[str] | None = None, prog: str = "auv-hunt demo") -> int:
-    return env_demo(argv, prog=prog, team_policy=("ipf", lambda config: make("ipf", config=config)))
+    return env_demo(argv, prog=prog, team_policy=("ipf", lambda config: make("ipf", config=config)),
+                    description=__doc__)
