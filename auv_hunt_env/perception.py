@@ -14,8 +14,6 @@ arrays and, as named fields, the bundle of each module it chains.
 from __future__ import annotations
 
 import numpy as np
-from numba.core import types
-from numba.experimental import structref
 
 from .config import HuntConfig
 from .geometry import Sonar, SonarData, cast_rays, make_sonar_data
@@ -37,7 +35,7 @@ from .sensing import (
     pair_offsets,
     sense_targets,
 )
-from .structs import KernelData, constructor, define
+from .structs import KernelData, bundle
 from .targets import TargetBehaviour, TargetData, idle_target_fields, make_target_data, target_demands
 
 __all__ = ["Perception", "PerceptionData"]
@@ -45,33 +43,19 @@ __all__ = ["Perception", "PerceptionData"]
 _NO_PLAN = np.zeros((0, 2))  # no planned target demands
 
 
-@structref.register
-class PerceptionDataType(types.StructRef):
-    """numba type of `PerceptionData`."""
-
-
 class PerceptionData(KernelData):
-    """`_perceive`'s bundle: `n_auvs`, `comm_range` (m, inf: one group), the capture rule
-    (`capture_radius2` m^2, `capture_count`, `capture_hold_steps`, `capture_surround`,
-    `capture_wall_radius` m), `Perception`'s arrays (`rays`, `rel`, `d2`, `groups`, `previous_groups`,
-    `hold`, `new_found`, `caught`, `target_steps`) and the bundles of the
+    """`_perceive`'s bundle: `n_auvs`, the capture rule (`capture_radius2` m^2, `capture_count`,
+    `capture_hold_steps`, `capture_surround`, `capture_wall_radius` m), `Perception`'s arrays (`rays`, `rel`,
+    `d2`, `groups`, `previous_groups`, `hold`, `new_found`, `caught`, `target_steps`) and the bundles of the
     modules it chains: `sonar` (`SonarData`), `knowledge` (`KnowledgeData`), `explored` (`MapData`),
     `fill` (`ObservationFill`), `targets` (`TargetData`)."""
 
-    FIELDS = ("n_auvs", "comm_range", "capture_radius2", "capture_count", "capture_hold_steps", "capture_surround",
+    FIELDS = ("n_auvs", "capture_radius2", "capture_count", "capture_hold_steps", "capture_surround",
               "capture_wall_radius", "rays", "rel", "d2", "groups", "previous_groups", "hold", "new_found", "caught",
               "target_steps", "sonar", "knowledge", "explored", "fill", "targets")
 
 
-make_perception_data = constructor(PerceptionData, PerceptionDataType)
-
-
-@njit
-def _new_perception_data(*fields):
-    return make_perception_data(fields)
-
-
-define(PerceptionData, PerceptionDataType, _new_perception_data)
+make_perception_data = bundle(PerceptionData)
 _OWN = PerceptionData.FIELDS[:-5]  # Perception's own fields; then the five bundles of the modules it chains
 
 
@@ -103,7 +87,6 @@ class Perception:
                  layout: ObservationLayout, targets: TargetBehaviour | None = None, limits: SensorLimits | None = None):
         self.cfg, self.explored, self.layout, self.targets = cfg, explored, layout, targets
         self.limits = limits if limits is not None else SensorLimits(cfg)
-        self.comm_range = np.inf if cfg.comm_range is None else float(cfg.comm_range)
         n, t = cfg.n_auvs, cfg.n_targets
         self.rays = np.zeros((n + t, cfg.n_rays))
         self.rel, self.d2 = np.zeros((t, n, 2)), np.zeros((t, n))
@@ -114,7 +97,7 @@ class Perception:
         self.observations = np.zeros((n, layout.size), np.float32)
         self._base_shape = (n, layout.base.size)  # the kernel fills the unpadded layout; `layout.pad` pads it
         own = dict(
-            n_auvs=n, comm_range=self.comm_range, capture_radius2=float(cfg.capture_radius ** 2),
+            n_auvs=n, capture_radius2=float(cfg.capture_radius ** 2),
             capture_count=int(cfg.capture_count), capture_hold_steps=int(cfg.capture_hold_steps),
             capture_surround=cfg.capture_rule == "surround", capture_wall_radius=float(cfg.capture_wall_radius),
             rays=self.rays, rel=self.rel, d2=self.d2, groups=self.groups, previous_groups=self.previous_groups,
@@ -131,7 +114,7 @@ class Perception:
         self.kernel_data = PerceptionData.adopt(p, own + (s, k, m, f, t))
         # None: a code path this config does not take, so `_perceive` compiles without it (numba prunes the
         # branch on a None argument): the flood fill of finite-range groups, the per-AUV views
-        self._comm = None if cfg.comm_range is None else self.comm_range
+        self._comm = None if cfg.comm_range is None else float(cfg.comm_range)
         self._views = explored.kernel_data if explored.n_views else None
         self._limits = self.limits.kernel_data  # a `LimitsData`, or None: no limit is on, none of their code compiled
         self._delayed = self.limits.kernel_data if delay_steps(cfg) > 0 else None  # the delay ring of shared info

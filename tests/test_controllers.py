@@ -1,13 +1,16 @@
 """Scripted team policies: registry, assignment, PSO determinism, and IPF solving the paper's scenarios."""
 
+import subprocess
+import sys
+
 import numpy as np
 import pytest
 
 import auv_hunt_env
 import baselines
-from baselines.protocol import DISCRETE_ACTIONS, decode_team
-from baselines.scripted.assignment import TaskAssigner
-from baselines.scripted.pso import PSOParams, pso_waypoints
+from baselines.policies.protocol import DISCRETE_ACTIONS, decode_team
+from baselines.policies.scripted.assignment import TaskAssigner
+from baselines.policies.scripted.pso import PSOParams, pso_waypoints
 
 NAMES = ("ipf", "pf", "pf_greedy", "pso", "random", "chase")
 
@@ -41,6 +44,31 @@ def test_register_adds_a_factory():
         baselines.register("x", 3)
 
 
+def test_the_registry_is_lazy():
+    """Entries are "module:attr" paths, imported when `make` first builds the policy: `import baselines` and a
+    scripted policy load no learner, benchmark or torch code."""
+    assert all(isinstance(v, str) for v in baselines.REGISTRY.values())
+    baselines.register("still2", "baselines.policies.scripted.factories:random")
+    try:
+        assert type(baselines.make("still2", "one_target")).__name__ == "RandomPolicy"
+    finally:
+        del baselines.REGISTRY["still2"]
+    for bad in ("no_colon", "a.b:", ":attr", "a b:c", "a:b-c"):
+        with pytest.raises(ValueError, match="'module:attr' path"):
+            baselines.register("x", bad)
+    baselines.register("missing", "baselines.no_such_module:make")
+    try:
+        with pytest.raises(ModuleNotFoundError):
+            baselines.make("missing", "one_target")
+    finally:
+        del baselines.REGISTRY["missing"]
+    code = ("import sys, baselines; baselines.make('ipf', 'one_target'); print(sorted({m.split('.')[0] if "
+            "m.split('.')[0] != 'baselines' else '.'.join(m.split('.')[:2]) for m in sys.modules if m.split('.')[0] "
+            "in ('baselines', 'torch', 'stable_baselines3', 'ray', 'matplotlib')}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, timeout=300, check=True).stdout
+    assert out.split() == ["['baselines',", "'baselines.policies']"], out
+
+
 @pytest.mark.parametrize("name", NAMES)
 @pytest.mark.parametrize("action_type", ["continuous", "discrete"])
 def test_actions_for_exactly_the_present_agents(name, action_type):
@@ -59,12 +87,14 @@ def test_actions_for_exactly_the_present_agents(name, action_type):
 
 
 def _physical_view(observations, layout, n_auvs):
-    """Reference decoding through `ObservationLayout.physical` (what `decode_team` must reproduce)."""
+    """Reference decoding through `ObservationLayout.physical` (what `decode_team` must reproduce); a padded
+    layout's tables cut to their real rows."""
     present = sorted(int(k.split("_")[1]) for k in observations)
     ph = layout.physical(np.stack([observations[f"auv_{i}"] for i in present]))
     pos = np.zeros((n_auvs, 2))
     others = [j for j in range(n_auvs) if j != present[0]]
-    mates, tg = ph["teammates"], ph["targets"]
+    mates = {c: v[:, :n_auvs - 1] for c, v in ph["teammates"].items()}
+    tg = {c: v[:, :layout.n_targets] for c, v in ph["targets"].items()}
     pos[others] = ph["position"][0] + np.stack([mates["dx"][0], mates["dy"][0]], axis=1)
     pos[present] = ph["position"]
     found = tg["found"][0] > 0.5
@@ -74,8 +104,9 @@ def _physical_view(observations, layout, n_auvs):
             "explored": ph["explored"][0]}
 
 
-def test_decode_team_matches_the_layout():
-    env = auv_hunt_env.parallel_env("two_targets")
+@pytest.mark.parametrize("pad", [{}, {"obs_max_auvs": 8, "obs_max_targets": 3}], ids=["unpadded", "padded"])
+def test_decode_team_matches_the_layout(pad):
+    env = auv_hunt_env.parallel_env("two_targets", **pad)
     layout = auv_hunt_env.ObservationLayout("pursuers", env.config)
     obs, _ = env.reset(seed=2)
     pol = baselines.make("ipf", env.config)

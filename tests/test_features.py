@@ -1,4 +1,4 @@
-"""The egocentric feature extractor (`baselines.sb3.features`): geometry against the decoded observation, and
+"""The egocentric feature extractor (`baselines.learn.sb3.features`): geometry against the decoded observation, and
 its safe loading."""
 
 from __future__ import annotations
@@ -13,7 +13,7 @@ torch = pytest.importorskip("torch")
 import auv_hunt_env  # noqa: E402
 import baselines  # noqa: E402
 from auv_hunt_env import ObservationLayout  # noqa: E402
-from baselines.sb3.features import HuntFeatures, layout_kwargs, policy_kwargs  # noqa: E402
+from baselines.learn.sb3.features import HuntFeatures, layout_kwargs, policy_kwargs  # noqa: E402
 
 
 @pytest.fixture(scope="module")
@@ -109,7 +109,7 @@ def test_wrong_observation_size_is_refused():
 
 
 def test_new_policy_builds_the_extractor_for_a_scenario_name():
-    from baselines.sb3 import imitation as I
+    from baselines.learn.sb3 import imitation as I
 
     cfg = auv_hunt_env.make_scenario("cur5_comparison")
     policy = I.new_policy("cur5_comparison", net_arch=(8,), features=True)
@@ -122,16 +122,16 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
     extractor or odd kwargs is refused by field."""
     from stable_baselines3 import PPO
 
-    from baselines.sb3 import LearnedPolicy, make_vec_env
-    from baselines.sb3.safe_load import network_json
-    from baselines.sb3.training import config_to_json
+    from baselines.identity import config_json
+    from baselines.learn.sb3 import LearnedPolicy, make_vec_env
+    from baselines.learn.sb3.safe_load import network_json
 
     cfg = auv_hunt_env.make_scenario("cur5_comparison", max_cycles=20)
     venv = make_vec_env(cfg, n_envs=1)
     model = PPO("MlpPolicy", venv, n_steps=16, batch_size=32, seed=0, device="cpu",
                 policy_kwargs=dict(net_arch=[8], **policy_kwargs(cfg))).learn(32)
     model.save(tmp_path / "m.zip")
-    meta = {"config": config_to_json(venv.config), "policy": network_json(model.policy),
+    meta = {"config": config_json(venv.config), "policy": network_json(model.policy),
             "train": {"algo": "ppo", "team": "pursuers"}}
     assert meta["policy"]["features_extractor"] == {"name": "hunt_features", "kwargs": layout_kwargs(cfg)}
     (tmp_path / "m.json").write_text(json.dumps(meta))
@@ -146,3 +146,18 @@ def test_feature_policy_loads_safely_and_acts_the_same(tmp_path):
         (tmp_path / "m.json").write_text(json.dumps(bad))
         with pytest.raises(ValueError, match=field):
             LearnedPolicy.load(tmp_path / "m.zip")
+
+
+def test_a_model_pickled_before_the_move_loads_fully():
+    """models/ppo_pursuers_comparison.zip pickled `baselines.sb3.features.HuntFeatures` (the package's old path):
+    the trusted full load still finds it, and acts as the safe load does."""
+    from baselines.learn.sb3 import LearnedPolicy
+
+    path = "models/ppo_pursuers_comparison.zip"
+    env = auv_hunt_env.parallel_env("comparison")
+    full = LearnedPolicy.load(path, trust_model_code=True, config=env.config)
+    safe = LearnedPolicy.load(path, config=env.config)
+    assert type(full.model.policy.features_extractor) is HuntFeatures
+    obs, _ = env.reset(seed=0)
+    a, b = full.act(obs), safe.act(obs)
+    np.testing.assert_array_equal(np.stack([a[k] for k in sorted(a)]), np.stack([b[k] for k in sorted(b)]))

@@ -2,14 +2,14 @@
 
 Needs `pip install -e ".[rllib]"`; see `scripts/train_rllib.py`:
 
-    from baselines import rllib
+    from baselines.learn.rllib import training as rllib
     rllib.register()                                    # ray.tune.registry.register_env("auv_hunt", ...)
     config = rllib.ppo_config("hunt_corners")           # multi-agent PPO, one shared module "pursuer"
     algo = config.build_algo()
     result = algo.train()                               # result["env_runners"]["hunt"]["success"], ...
     rllib.export_policy(algo, "runs/x", config=..., ...)  # runs/x/policy.pt + runs/x/policy.json
 
-The use side (torch only, no Ray) is `baselines.rllib_policy`: the exported format (`FORMAT`) and
+The use side (torch only, no Ray) is `baselines.learn.rllib.policy`: the exported format (`FORMAT`) and
 `RLlibPolicy(config, path="runs/x")`, also `baselines.make("rllib", config, path="runs/x")` and
 `scripts/benchmark.py --policies ipf,rllib:runs/x`; its names are importable from here too.
 """
@@ -26,20 +26,19 @@ import numpy as np
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
 
-from .rllib_policy import (
+from ...identity import config_json
+from ..spaces import team_spaces
+from .policy import (
     ACTIVATIONS,
     FORMAT,
     RLlibPolicy,
     build_mlp,
-    config_to_json,
     policy_files,
     space_to_json,
-    team_spaces,
 )
 
 __all__ = ["ENV_NAME", "MODULE_ID", "FORMAT", "HUNT_METRICS", "env_creator", "register", "policy_mapping_fn",
-           "ppo_config", "export_policy", "policy_files", "RLlibPolicy", "space_to_json", "config_to_json",
-           "team_spaces", "build_mlp"]
+           "ppo_config", "export_policy", "policy_files", "RLlibPolicy", "space_to_json", "build_mlp"]
 # also `HuntMetricsCallback` (module attribute, built on first access: it subclasses Ray's RLlibCallback)
 
 ENV_NAME = "auv_hunt"  # the name registered with ray.tune.registry.register_env
@@ -130,7 +129,7 @@ def _callback_class() -> type:
 
 
 def __getattr__(name: str) -> Any:
-    """`baselines.rllib.HuntMetricsCallback` (an `RLlibCallback`; imports Ray when first accessed)."""
+    """`baselines.learn.rllib.training.HuntMetricsCallback` (an `RLlibCallback`; imports Ray when first accessed)."""
     if name == "HuntMetricsCallback":
         return _callback_class()
     raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
@@ -260,6 +259,6 @@ def export_policy(algo_or_module: Any, out: str | Path, *, config: HuntConfig, m
     write_json(json_path, {
         "format": FORMAT, "module_id": module_id, "framework": "torch", "weights": pt_path.name,
         "layers": layers, "output": output, "observation_space": obs_json, "action_space": act_json,
-        "config": config_to_json(config), **(meta or {}),
+        "config": config_json(config), **(meta or {}),
     })
     return pt_path, json_path
