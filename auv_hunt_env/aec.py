@@ -143,6 +143,8 @@ class AUVHuntAEC(AECEnv, EzPickle):
             obs = self._observations
         except AttributeError:
             EnvLogger.error_observe_before_reset()
+        if agent not in self._obs_spaces:
+            raise ValueError(f"agent {agent!r} is not one of {self.possible_agents}")
         return obs[agent]
 
     def agent_iter(self, max_iter: int = 2**63):

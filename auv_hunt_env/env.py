@@ -342,6 +342,8 @@ class AUVHuntEnv(ParallelEnv, EzPickle):
 
     def snapshot(self) -> dict[str, Any]:
         """Plain arrays describing the world now (for renderers and figures; see `render.snapshot`)."""
+        if self.world is None:
+            raise RuntimeError("call reset() before snapshot()")
         from .render import snapshot
 
         return snapshot(self)

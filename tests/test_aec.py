@@ -98,9 +98,13 @@ def test_order_enforcing_errors():
     for call in (lambda: env.step(None), lambda: env.observe("auv_0"), env.state, env.render, env.agent_iter):
         with pytest.raises(AssertionError, match="reset"):
             call()
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before snapshot\(\)"):  # not an AttributeError
+        env.snapshot()
     env.reset(seed=0)
     with pytest.raises(ValueError, match="auv_9"):
         env.action_space("auv_9")
+    with pytest.raises(ValueError, match="agent 'auv_99' is not one of"):  # not a KeyError
+        env.observe("auv_99")
     with pytest.raises(ValueError, match="auv_0"):  # the parallel env's action checks
         for _ in env.possible_agents:
             env.step(np.array([np.nan, 0.0]))

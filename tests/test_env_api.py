@@ -287,6 +287,8 @@ def test_step_before_reset_and_after_end():
     env = make_parallel("one_target", max_cycles=2, capture_hold_steps=2)
     with pytest.raises(RuntimeError):
         env.step({})
+    with pytest.raises(RuntimeError, match=r"call reset\(\) before snapshot\(\)"):
+        env.snapshot()
     env.reset(seed=0)
     env.step(_zeros(env))
     *_, truncs, infos = env.step(_zeros(env))

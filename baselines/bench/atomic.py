@@ -1,15 +1,51 @@
-"""Crash-safe file output: atomic replace for whole files, fsynced appends for logs."""
+"""Crash-safe file output: atomic replace for whole files, fsynced appends for logs, opens that never follow a
+symbolic link (`open_nofollow`, `check_inside`), and the remedy for an OSError (`remedy`)."""
 
 from __future__ import annotations
 
+import errno
 import json
 import os
 import tempfile
 from pathlib import Path
-from typing import Any
+from typing import IO, Any
 
 __all__ = ["write_bytes", "write_text", "write_json", "save_figure", "append_jsonl", "append_line", "read_jsonl",
-           "current_umask", "fsync_dir"]
+           "current_umask", "fsync_dir", "open_nofollow", "check_inside", "remedy"]
+
+def _link(path: Path) -> ValueError:
+    return ValueError(f"{path} is a symbolic link: files inside the output folder are never followed; remove the "
+                      "link (or use another --out)")
+
+
+def open_nofollow(path: str | os.PathLike, mode: str = "r", truncate: bool = False) -> IO[str]:
+    """Text file `path` opened with O_NOFOLLOW: "r" reads, "a" appends (O_APPEND: every write lands at the end,
+    whoever else appends), "a+" also reads; "a"/"a+" create it, `truncate` empties it. A link: `ValueError`."""
+    extra = os.O_NOFOLLOW | os.O_CLOEXEC | (os.O_TRUNC if truncate else 0)
+    try:
+        return open(path, mode, encoding="utf-8", opener=lambda p, flags: os.open(p, flags | extra, 0o666))
+    except OSError as e:
+        if e.errno == errno.ELOOP:
+            raise _link(Path(path)) from None
+        raise
+
+
+def check_inside(root: str | os.PathLike, path: str | os.PathLike) -> None:
+    """`ValueError` when `path` or a folder between `root` and it is a symbolic link (`root` itself may be one)."""
+    root, cur = Path(root), Path(root)
+    for part in Path(path).relative_to(root).parts:
+        cur = cur / part
+        if cur.is_symlink():
+            raise _link(cur)
+
+
+def remedy(e: OSError, then: str = "rerun with --resume") -> str:
+    """What to do about `e` before `then`: free space for a full disk, permissions for a refused write."""
+    if e.errno in (errno.ENOSPC, errno.EDQUOT):
+        return f"free space, then {then}"
+    if e.errno in (errno.EACCES, errno.EPERM, errno.EROFS):
+        return f"make the folder writable for this user (or use another --out), then {then}"
+    return f"remove the cause, then {then}"
 
 
 def write_bytes(path: str | os.PathLike, data: bytes) -> Path:

@@ -5,7 +5,9 @@ every record carries `run`, the id of the identity in the header. `load` reads i
 (killed mid-write) is dropped; any other line must pass its checksum and the record schema (keys and
 types, finite numbers, a policy of this run, a seed >= 0, this run's id, no repeated (policy, seed)), else
 a `ValueError` names the line. An empty or torn header (killed while starting) is rewritten from the
-identity. A header from another run is refused with every difference named.
+identity; a header that is not a json object is an error naming the line. A header from another run is refused
+with every difference named; with no log, so is a results.json of another run. The log is opened for append
+(O_APPEND) and never through a symbolic link.
 """
 
 from __future__ import annotations
@@ -24,6 +26,7 @@ __all__ = ["PARTIAL", "RECORD_KEYS", "seal", "log_path", "read", "load", "has_ep
            "check_record"]
 
 PARTIAL = "partial.jsonl"
+RESULTS = "results.json"
 RECORD_KEYS: dict[str, type] = {
     "policy": str, "seed": int, "success": bool, "path_length_m": float, "hunting_time_s": float, "steps": int,
     "collisions": int, "captures": int, "breakdowns": int, "coverage": float, "act_us": float, "env_us": float,
@@ -65,7 +68,8 @@ def read(path: Path) -> tuple[dict | None, list[tuple[int, dict]], bool]:
     """(header or None when empty/torn, [(line number, record)], a torn last line was dropped)."""
     if not path.exists():
         return None, [], False
-    lines = path.read_text(encoding="utf-8", errors="replace").split("\n")
+    with atomic.open_nofollow(path) as f:
+        lines = f.buffer.read().decode("utf-8", errors="replace").split("\n")
     while lines and not lines[-1].strip():
         lines.pop()
     objs: list[tuple[int, dict]] = []
@@ -83,6 +87,9 @@ def read(path: Path) -> tuple[dict | None, list[tuple[int, dict]], bool]:
     (_, first), rest = objs[0], objs[1:]
     if set(first) != {"header"}:
         raise ValueError(f"{path} line 1: not a header; delete the file or pass --overwrite")
+    if not isinstance(first["header"], dict):
+        raise ValueError(f"{path} line 1: the header must be the run identity (a json object), got "
+                         f"{json.dumps(first['header'])[:40]}; delete the file or pass --overwrite")
     return first["header"], rest, torn
 
 
@@ -127,11 +134,10 @@ def load(spec: BenchmarkSpec, identity: dict) -> dict[tuple[str, int], dict]:
     if head is None:
         if recs or path.exists():
             atomic.write_text(path, seal({"header": identity}) + "\n")  # empty or torn header: repaired
+        else:
+            _check_results(spec.out / RESULTS, identity)
         return {}
-    diff = ident.differences(head, identity)
-    if diff:
-        raise ValueError(f"--resume: {path} was recorded by another run; differences (log -> this run): "
-                         f"{'; '.join(diff)}. Use another --out, or --overwrite to replace it")
+    _same_run(path, "log", head, identity)
     done: dict[tuple[str, int], dict] = {}
     where: dict[tuple[str, int], int] = {}
     for k, rec in recs:
@@ -148,12 +154,35 @@ def load(spec: BenchmarkSpec, identity: dict) -> dict[tuple[str, int], dict]:
     return done
 
 
+def _same_run(path: Path, what: str, head: Any, identity: dict) -> None:
+    diff = ident.differences(head, identity)
+    if diff:
+        raise ValueError(f"--resume: {path} was recorded by another run; differences ({what} -> this run): "
+                         f"{'; '.join(diff)}. Use another --out, or --overwrite to replace it")
+
+
+def _check_results(path: Path, identity: dict) -> None:
+    """With no log to continue: a results.json in OUT must be this run's (rerunning then rewrites the same)."""
+    if not path.exists() and not path.is_symlink():
+        return
+    with atomic.open_nofollow(path) as f:
+        try:
+            head = json.load(f).get("identity")
+        except (ValueError, AttributeError):  # not json (or not utf-8), not an object
+            head = None
+    if not isinstance(head, dict):
+        raise ValueError(f"--resume: {path} holds results without a readable run identity and there is no "
+                         f"{PARTIAL} to continue; use another --out, or --overwrite to replace them")
+    _same_run(path, "results.json", head, identity)
+
+
 def open_log(spec: BenchmarkSpec, identity: dict, fresh: bool) -> IO[str]:
-    """The log open for appending: continued unless `fresh`, else started with the header."""
+    """The log open for appending (O_APPEND, no link followed): continued unless `fresh`, else started with the
+    header."""
     path = log_path(spec)
     if not fresh and path.exists():
-        return open(path, "a", encoding="utf-8")
-    f = open(path, "w", encoding="utf-8")
+        return atomic.open_nofollow(path, "a")
+    f = atomic.open_nofollow(path, "a", truncate=True)
     atomic.append_line(f, seal({"header": identity}))
     return f
 

@@ -3,7 +3,10 @@
 `claim(out, resume, overwrite)` is called before anything is written: it creates OUT (one-line `ValueError`
 naming the path when it cannot), takes `fcntl.flock(LOCK_EX | LOCK_NB)` on OUT/.lock (a second run on the
 same folder stops at once, naming the pid holding it), and refuses a fresh run on a folder that holds
-results unless `overwrite` (which then clears them) or `resume`. The lock lasts until `release`.
+results unless `overwrite` (which then removes every file the benchmark writes) or `resume`. No symbolic link
+inside OUT is followed: the lock is opened with O_NOFOLLOW, and a link under any name the benchmark writes is
+refused by name. `check_held` stops a run whose lock file was removed or replaced (a second writer could then
+take the folder). The lock lasts until `release`.
 """
 
 from __future__ import annotations
@@ -14,12 +17,15 @@ import shutil
 from pathlib import Path
 from typing import IO
 
-from . import log
+from . import atomic, log
 
-__all__ = ["LOCK", "RESULT_FILES", "claim", "release", "os_error"]
+__all__ = ["LOCK", "TRACES", "RESULT_FILES", "WRITTEN", "claim", "check_held", "release", "os_error"]
 
 LOCK = ".lock"
-RESULT_FILES = ("results.json", "table.md", "metrics.png", "success_per_batch.png", "trajectories.png")
+TRACES = "traces"
+RESULT_FILES = ("results.json", "table.md", "metrics.png", "success_per_batch.png", "trajectories.png",
+                "ablation.md", "ablation.png")
+WRITTEN = (log.PARTIAL, *RESULT_FILES, TRACES)  # every name the benchmark writes in OUT, besides LOCK
 
 
 def os_error(path: Path | str, e: OSError) -> ValueError:
@@ -32,7 +38,9 @@ def claim(out: Path, resume: bool, overwrite: bool) -> IO[str]:
         raise ValueError("--resume continues the run in --out and --overwrite replaces it: choose one")
     try:
         out.mkdir(parents=True, exist_ok=True)
-        f = open(out / LOCK, "a+", encoding="utf-8")
+        f = atomic.open_nofollow(out / LOCK, "a+")
+    except ValueError as e:
+        raise ValueError(f"--out {out}: {e}") from None
     except OSError as e:
         raise ValueError(f"--out {out}: cannot write there ({e.strerror or e})") from None
     try:
@@ -49,8 +57,9 @@ def claim(out: Path, resume: bool, overwrite: bool) -> IO[str]:
         f.write(f"{os.getpid()}\n")
         f.flush()
         probe = out / f".probe.{os.getpid()}"
-        probe.write_bytes(b"x")
+        os.close(os.open(probe, os.O_WRONLY | os.O_CREAT | os.O_EXCL | os.O_NOFOLLOW, 0o600))
         probe.unlink()
+        _refuse_links(out)
         if not resume:
             _fresh(out, overwrite)
     except OSError as e:
@@ -60,6 +69,28 @@ def claim(out: Path, resume: bool, overwrite: bool) -> IO[str]:
         release(f)
         raise
     return f
+
+
+def _refuse_links(out: Path) -> None:
+    """`ValueError` naming the first symbolic link among the names the benchmark writes in `out` (and traces/*)."""
+    for name in WRITTEN:
+        atomic.check_inside(out, out / name)
+    traces = out / TRACES
+    for p in sorted(traces.iterdir()) if traces.is_dir() else ():
+        atomic.check_inside(out, p)
+
+
+def check_held(f: IO[str], out: Path) -> None:
+    """`ValueError` unless OUT/.lock is still the file `f` holds locked (not removed or replaced by hand)."""
+    try:
+        now = os.lstat(out / LOCK)
+    except FileNotFoundError:
+        now = None
+    mine = os.fstat(f.fileno())
+    if now is None or (now.st_dev, now.st_ino) != (mine.st_dev, mine.st_ino):
+        raise ValueError(f"--out {out}: {LOCK} was removed or replaced during the run, so another run may be "
+                         "writing there; stopped (the episodes logged so far are kept: check the folder, then "
+                         "--resume)")
 
 
 def _fresh(out: Path, overwrite: bool) -> None:
@@ -72,7 +103,7 @@ def _fresh(out: Path, overwrite: bool) -> None:
     if overwrite:
         for name in (*RESULT_FILES, log.PARTIAL):
             (out / name).unlink(missing_ok=True)
-        shutil.rmtree(out / "traces", ignore_errors=True)
+        shutil.rmtree(out / TRACES, ignore_errors=True)
 
 
 def release(f: IO[str]) -> None:

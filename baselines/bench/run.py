@@ -29,15 +29,15 @@ def run_benchmark(spec: BenchmarkSpec) -> dict:
     require_installed(("tqdm", "scipy", *(("matplotlib",) if spec.figures else ())), "the benchmark")  # before any work
     lock = outdir.claim(spec.out, spec.resume, spec.overwrite)
     try:
-        return _run(spec)
+        return _run(spec, lock)
     except OSError as e:  # e.g. a full disk: one line naming the file; the episodes logged so far are kept
         raise ValueError(f"{e.filename or spec.out}: {e.strerror or e}; the episodes logged so far are kept: "
-                         "free space, then rerun with --resume") from None
+                         f"{atomic.remedy(e)}") from None
     finally:
         outdir.release(lock)
 
 
-def _run(spec: BenchmarkSpec) -> dict:
+def _run(spec: BenchmarkSpec, lock) -> dict:
     from tqdm import tqdm
 
     t_start = time.perf_counter()
@@ -53,6 +53,7 @@ def _run(spec: BenchmarkSpec) -> dict:
                  dynamic_ncols=True) as bar:
 
         def on_result(res: dict) -> None:
+            outdir.check_held(lock, spec.out)
             rec = log.append(f, res["record"], identity)
             records[(rec["policy"], rec["seed"])] = rec
             if "snapshot" in res:

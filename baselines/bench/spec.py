@@ -108,12 +108,19 @@ class BenchmarkSpec:
 
 
 def parse_literal(text: str) -> Any:
-    """A Python literal (lists become tuples, as HuntConfig's fields are), else the text itself."""
+    """A Python literal (lists become tuples, as HuntConfig's fields are), else the text itself; `ValueError` for
+    one nested too deeply to read."""
     try:
         v = ast.literal_eval(text)
     except (ValueError, SyntaxError):
         return text
+    except (RecursionError, MemoryError):  # thousands of nested brackets or signs: the parser gives up
+        raise ValueError(f"value {_short(text)} is nested too deeply to read ({len(text)} characters)") from None
     return _tuples(v)
+
+
+def _short(text: str, n: int = 40) -> str:
+    return repr(text if len(text) <= n else text[:n] + "...")
 
 
 def _tuples(v: Any) -> Any:
@@ -132,7 +139,10 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
             raise ValueError(f"--set: expected FIELD=VALUE, got {item!r}")
         if key not in fields:
             raise ValueError(f"--set: unknown HuntConfig field {key!r}; allowed: {', '.join(sorted(fields))}")
-        out[key] = parse_literal(raw.strip())
+        try:
+            out[key] = parse_literal(raw.strip())
+        except ValueError as e:
+            raise ValueError(f"--set {key}: {e}") from None
     return out
 
 
@@ -318,5 +328,8 @@ def _parse_params(entry: str, body: str) -> tuple[tuple[str, Any], ...]:
         if key in out:
             raise ValueError(f"--policies entry {entry!r}: parameter {key!r} given twice")
         raw = raw.strip()
-        out[key] = _BOOL_WORDS[raw.lower()] if raw.lower() in _BOOL_WORDS else parse_literal(raw)
+        try:
+            out[key] = _BOOL_WORDS[raw.lower()] if raw.lower() in _BOOL_WORDS else parse_literal(raw)
+        except ValueError as e:
+            raise ValueError(f"--policies entry {_short(entry)}: parameter {key}: {e}") from None
     return tuple(sorted(out.items()))

@@ -57,14 +57,19 @@ def save_trace(spec: BenchmarkSpec, identity: dict, res: dict) -> None:
     """Keep the figure episode (a `run_job` result with its snapshot + events) as json (nothing to unpickle)."""
     rec = res["record"]
     blob = {"run": ident.digest(identity), "seed": rec["seed"], "trace": _encode(res)}
-    atomic.write_text(trace_path(spec, rec["policy"]), json.dumps(blob, allow_nan=False))
+    path = trace_path(spec, rec["policy"])
+    atomic.check_inside(spec.out, path)  # a linked traces/ (or file) is refused, not written through
+    atomic.write_text(path, json.dumps(blob, allow_nan=False))
 
 
 def load_trace(spec: BenchmarkSpec, identity: dict, label: str, seed: int) -> dict | None:
     """The saved figure episode of `label` at `seed` of this very run (same identity), else None."""
+    path = trace_path(spec, label)
     try:
-        blob = json.loads(trace_path(spec, label).read_text(encoding="utf-8"))
-    except (OSError, ValueError):
+        atomic.check_inside(spec.out, path)
+        with atomic.open_nofollow(path) as f:
+            blob = json.load(f)
+    except (OSError, ValueError):  # missing, linked or damaged: the episode is replayed instead
         return None
     ok = isinstance(blob, dict) and blob.get("run") == ident.digest(identity) and blob.get("seed") == seed
     if not ok:

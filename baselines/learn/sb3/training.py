@@ -19,6 +19,7 @@ from typing import Any
 import auv_hunt_env
 import baselines
 from baselines import identity
+from baselines.bench.atomic import remedy
 from baselines.bench.spec import parse_overrides
 
 from . import checkpoint
@@ -147,7 +148,7 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
             checkpoint.save_checkpoint(m, zip_path, json_path, record(m))
         except OSError as e:
             raise ValueError(f"cannot write the checkpoint {e.filename or zip_path}: {e.strerror or e}; the last "
-                             "checkpoint written is intact: free space, then --resume") from None
+                             f"checkpoint written is intact: {remedy(e, 'train again with --resume')}") from None
 
     def eval_fn(m) -> dict:
         pol = LearnedPolicy(m)
