@@ -1,7 +1,8 @@
 """The run identity of a benchmark: what its episode records depend on (OUT/partial.jsonl's header, results.json).
 
 Scenario, the full HuntConfig after overrides, each policy's name, parameters and model content hashes
-(sha256 of the model file and of the json beside it), the project version and the sha256 of the code of
+(sha256 of the model file and of its json, taken once when `--policies` is parsed: `model_pin`), the project
+version and the sha256 of the code of
 auv_hunt_env and baselines. Episodes, batches, seed and workers are not part of it: records are keyed by
 (policy label, seed), so a resumed run may extend or shorten the seed range.
 """
@@ -17,13 +18,27 @@ import auv_hunt_env
 
 from .. import identity as ident
 
-__all__ = ["model_file", "model_sha256", "model_label", "policy_identity", "run_identity"]
+__all__ = ["model_file", "model_sha256", "model_pin", "model_label", "policy_identity", "run_identity"]
 
 
 def model_file(path: str | Path) -> Path:
-    """The model file of a `NAME:PATH` entry: PATH itself when it exists, else PATH.zip."""
-    p = Path(path)
+    """The model file of a `NAME:PATH` entry: PATH itself when it exists, else PATH.zip (`~` expanded)."""
+    p = Path(path).expanduser()
     return p if p.exists() or p.suffix else p.with_name(p.name + ".zip")
+
+
+def model_pin(name: str, path: str | Path) -> dict | None:
+    """{"model": sha256, "json": sha256 or None} of the two files policy `name` reads for `path` (its factory's
+    `model_files`), hashed once, here: the loader is handed them and refuses other bytes. None: a factory that
+    does not say which files it reads (it is hashed as before, but not pinned)."""
+    from ..policies.registry import model_files
+
+    files = model_files(name)
+    if files is None:
+        return None
+    model, js = files(path)
+    return {"model": ident.file_sha256(model) if model.is_file() else None,
+            "json": ident.file_sha256(js) if js.is_file() else None}
 
 
 def _json_beside(path: str | Path) -> Path:
@@ -59,9 +74,12 @@ def policy_identity(p: Any) -> dict:
     out: dict[str, Any] = {"name": p.name, "params": json.loads(json.dumps(dict(sorted(params.items())),
                                                                            default=repr))}
     if p.path is not None:
-        js = _json_beside(p.path)
-        out |= {"model": model_file(p.path).name, "sha256": getattr(p, "sha256", None) or model_sha256(p.path),
-                "json_sha256": ident.file_sha256(js) if js.is_file() else None}
+        pin = getattr(p, "pin", None)
+        if pin is None:
+            js = _json_beside(p.path)
+            pin = {"model": getattr(p, "sha256", None) or model_sha256(p.path),
+                   "json": ident.file_sha256(js) if js.is_file() else None}
+        out |= {"model": model_file(p.path).name, "sha256": pin["model"], "json_sha256": pin["json"]}
     return out
 
 

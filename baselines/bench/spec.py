@@ -50,6 +50,13 @@ class PolicySpec:
     sha256: str | None = None  # of the model file (see `runid.model_label`)
     trust_model_code: bool = False  # load the full SB3 object (runs code from the file; see README)
     params: tuple[tuple[str, Any], ...] = ()
+    json_sha256: str | None = None  # of the model's json, hashed with the model (`runid.model_pin`)
+    pinned: bool = False  # the loader is handed both hashes and refuses other bytes
+
+    @property
+    def pin(self) -> dict | None:
+        """{"model": sha256, "json": sha256} the loader must find (None: not pinned)."""
+        return {"model": self.sha256, "json": self.json_sha256} if self.pinned else None
 
 
 def make_policy(spec: PolicySpec, config) -> Any:
@@ -59,6 +66,8 @@ def make_policy(spec: PolicySpec, config) -> Any:
     kwargs = dict(spec.params) if spec.path is None else {**dict(spec.params), "path": spec.path}
     if spec.trust_model_code:
         kwargs["trust_model_code"] = True
+    if spec.pin is not None:  # the bytes loaded are the bytes hashed when --policies was parsed
+        kwargs["pin"] = spec.pin
     return baselines.make(spec.name, config=config, **kwargs)
 
 
@@ -313,7 +322,13 @@ def _parse_entry(e: str) -> PolicySpec:
     if not name or "]" in head or (sep and not path.strip()):
         raise ValueError(bad)
     path = path.strip() or None
-    return PolicySpec(name, path, sha256=None if path is None else runid.model_sha256(path), params=params)
+    if path is None:
+        return PolicySpec(name, params=params)
+    pin = runid.model_pin(name, path)  # each file read and hashed once, here
+    if pin is None:
+        return PolicySpec(name, path, sha256=runid.model_sha256(path), params=params)
+    return PolicySpec(name, path, sha256=pin["model"], json_sha256=pin["json"], pinned=pin["model"] is not None,
+                      params=params)
 
 
 def _parse_params(entry: str, body: str) -> tuple[tuple[str, Any], ...]:

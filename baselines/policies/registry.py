@@ -7,6 +7,11 @@
 or as its `"module:attr"` path (imported only when `make` first builds that policy). The entries are strings, so
 importing the registry imports no controller, SB3, torch or Ray code: the scripted factories are in
 `baselines.policies.scripted.factories`, the learned ones in `baselines.learn`.
+
+A factory of model files (`path=...`) may say which two files it reads, `MODEL_FILES[name]`: a
+`"module:attr"` function `path -> (model file, json file)` (`register(..., model_files=...)`). The benchmark
+then hashes them once and passes `pin={"model": sha256, "json": sha256}`, which the factory must honour
+(`baselines.learn.modelfile.read`), so the bytes loaded are the bytes hashed.
 """
 
 from __future__ import annotations
@@ -19,7 +24,7 @@ from auv_hunt_env import HuntConfig, make_scenario
 
 from .protocol import TeamPolicy
 
-__all__ = ["make", "register", "resolve", "REGISTRY"]
+__all__ = ["make", "register", "resolve", "model_files", "REGISTRY", "MODEL_FILES"]
 
 _SCRIPTED = "baselines.policies.scripted.factories"
 _SB3 = "baselines.learn.sb3"
@@ -34,6 +39,10 @@ REGISTRY: dict[str, str | Factory] = {
     "rllib": "baselines.learn.rllib.policy:RLlibPolicy",
     "recurrent_ppo": f"{_SB3}:recurrent_ppo",
 }
+MODEL_FILES: dict[str, str | Callable[..., Any]] = {  # name -> the files its factory reads (see the module doc)
+    **dict.fromkeys(("sb3", "ppo", "sac", "a2c", "recurrent_ppo"), "baselines.learn.modelfile:model_paths"),
+    "rllib": "baselines.learn.rllib.policy:policy_files",
+}
 
 
 def _check_path(name: str, path: str) -> None:
@@ -42,23 +51,37 @@ def _check_path(name: str, path: str) -> None:
         raise ValueError(f"factory of {name!r} must be a callable or a 'module:attr' path, got {path!r}")
 
 
-def register(name: str, factory: str | Factory) -> None:
+def register(name: str, factory: str | Factory, model_files: str | Factory | None = None) -> None:
     """Add (or replace) policy `name`, built as `factory(config, **params)`; `factory` is the callable or its
-    `"module:attr"` path (imported when `make` first builds `name`)."""
+    `"module:attr"` path (imported when `make` first builds `name`); `model_files`: which files it reads for
+    `path=...` (then it takes `pin=`, see the module doc)."""
     if not isinstance(name, str) or not name:
         raise ValueError(f"name must be a non-empty string, got {name!r}")
-    if isinstance(factory, str):
-        _check_path(name, factory)
-    elif not callable(factory):
-        raise ValueError(f"factory must be callable or a 'module:attr' path, got {factory!r}")
+    for what, f in (("factory", factory), ("model_files", model_files)):
+        if isinstance(f, str):
+            _check_path(name, f)
+        elif not callable(f) and (f is not None or what == "factory"):
+            raise ValueError(f"{what} must be callable or a 'module:attr' path, got {f!r}")
     REGISTRY[name] = factory
+    MODEL_FILES.pop(name, None)
+    if model_files is not None:
+        MODEL_FILES[name] = model_files
 
 
 def resolve(name: str) -> Factory:
     """The factory of policy `name` (its module imported now if the entry is a `"module:attr"` path)."""
     if name not in REGISTRY:
         raise ValueError(f"name must be one of {sorted(REGISTRY)}, got {name!r}")
-    entry = REGISTRY[name]
+    return _load(REGISTRY[name])
+
+
+def model_files(name: str) -> Factory | None:
+    """`path -> (model file, json file)` of the learned policy `name`, or None (it does not say: not pinned)."""
+    entry = MODEL_FILES.get(name)
+    return None if entry is None else _load(entry)
+
+
+def _load(entry: str | Factory) -> Factory:
     if not isinstance(entry, str):
         return entry
     module, _, attr = entry.partition(":")

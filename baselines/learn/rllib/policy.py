@@ -13,7 +13,6 @@ HuntConfig and the training arguments.
 from __future__ import annotations
 
 import json
-import pickle
 from pathlib import Path
 from typing import Any
 
@@ -22,12 +21,14 @@ import numpy as np
 import auv_hunt_env
 from auv_hunt_env import HuntConfig
 
+from ..modelfile import MAX_JSON_BYTES, read
 from ..spaces import team_spaces
 
 __all__ = ["FORMAT", "ACTIVATIONS", "space_to_json", "build_mlp", "policy_files",
            "RLlibPolicy"]
 
 FORMAT = "auv-hunt-env/rllib-policy-v1"
+MAX_LAYERS = 256  # modules of the exported Sequential (linear, layer norm, activation)
 ACTIVATIONS = {  # torch.nn class -> layer type
     "Tanh": "tanh", "ReLU": "relu", "SiLU": "silu", "ELU": "elu", "Sigmoid": "sigmoid",
     "Identity": "identity"}
@@ -69,8 +70,9 @@ def build_mlp(layers: list[dict[str, Any]]):
 
 
 def policy_files(path: str | Path) -> tuple[Path, Path]:
-    """(policy.pt, policy.json) for a run directory, `DIR/policy`, `DIR/policy.pt` or `DIR/policy.json`."""
-    p = Path(path)
+    """(policy.pt, policy.json) for a run directory, `DIR/policy`, `DIR/policy.pt` or `DIR/policy.json` (`~`
+    expanded)."""
+    p = Path(path).expanduser()
     if p.is_dir():
         p = p / "policy"
     elif p.suffix in (".pt", ".json"):
@@ -92,9 +94,7 @@ class RLlibPolicy:
     """
 
     def __init__(self, config: HuntConfig | str | None = None, path: str | Path | None = None,
-                 deterministic: bool = True):
-        import torch
-
+                 deterministic: bool = True, pin: dict | None = None):
         if path is None:
             raise ValueError("path: rllib policy needs path='DIR' (a scripts/train_rllib.py --out directory)")
         if not isinstance(deterministic, bool):
@@ -110,33 +110,18 @@ class RLlibPolicy:
             if not p.is_file():
                 raise ValueError(f"path: {str(path)!r} is no exported RLlib policy: {p} is missing "
                                  f"(scripts/train_rllib.py --out DIR writes DIR/policy.json and DIR/policy.pt)")
-        try:
-            meta = json.loads(json_path.read_text())
-        except (json.JSONDecodeError, UnicodeDecodeError) as e:
-            raise ValueError(f"path: {json_path} is not valid json ({e})") from None
-        if not isinstance(meta, dict) or meta.get("format") != FORMAT:
-            got = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
-            raise ValueError(f"path: {json_path} has format {got!r}, expected {FORMAT!r}")
+        meta = _read_meta(json_path, read(json_path, pin, "json", MAX_JSON_BYTES))
         obs_space, act_space = team_spaces(config)
         for key, want in (("observation_space", space_to_json(obs_space)), ("action_space", space_to_json(act_space))):
             if meta.get(key) != want:
                 raise ValueError(f"path: {json_path} does not fit config {config.scenario!r}: its {key} is "
                                  f"{_describe(meta.get(key))}, the config's is {_describe(want)} (trained on "
-                                 f"{meta.get('config', {}).get('scenario')!r})")
-        try:
-            net = build_mlp(meta["layers"])
-            state = torch.load(pt_path, map_location="cpu", weights_only=True)
-            net.load_state_dict(state)
-        except (KeyError, TypeError, RuntimeError, ValueError, OSError, EOFError, pickle.UnpicklingError) as e:
-            first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
-            raise ValueError(f"path: {pt_path} does not hold the weights {json_path} describes ({first})") from None
-        net.eval()
-        for p in net.parameters():
-            p.requires_grad_(False)
+                                 f"{(meta.get('config') or {}).get('scenario')!r})")
+        self.output = _output(meta, json_path, act_space)
+        net = _load_net(meta["layers"], read(pt_path, pin, "model"), pt_path, json_path)
         self.config, self.meta, self.net, self.deterministic = config, meta, net, deterministic
         self.path = json_path.parent
         self.obs_shape = tuple(obs_space.shape)
-        self.output = meta["output"]
         self.rng = np.random.default_rng()
 
     def reset(self, seed: int | None = None) -> None:
@@ -181,3 +166,86 @@ def _describe(space: Any) -> str:
     if space.get("type") == "Discrete":
         return f"Discrete({space.get('n')})"
     return repr(space)
+
+
+def _read_meta(json_path: Path, raw: bytes) -> dict:
+    """policy.json, checked for the format and a list of layers."""
+    try:
+        meta = json.loads(raw)
+    except (json.JSONDecodeError, UnicodeDecodeError) as e:
+        raise ValueError(f"path: {json_path} is not valid json ({e})") from None
+    if not isinstance(meta, dict) or meta.get("format") != FORMAT:
+        got = meta.get("format") if isinstance(meta, dict) else type(meta).__name__
+        raise ValueError(f"path: {json_path} has format {got!r}, expected {FORMAT!r}")
+    layers = meta.get("layers")
+    if not isinstance(layers, list) or not all(isinstance(x, dict) for x in layers) or len(layers) > MAX_LAYERS:
+        raise ValueError(f"path: {json_path} has no list of at most {MAX_LAYERS} layers ('layers': [{{type, ...}}, "
+                         "...])")
+    return meta
+
+
+def _output(meta: dict, json_path: Path, act_space: Any) -> dict:
+    """The json's `output` block, checked against the action space (how `act` reads the network's output)."""
+    out = meta.get("output")
+    n = getattr(act_space, "n", None)
+    want = ({"distribution": "categorical", "n": int(n)} if n is not None else
+            {"distribution": "diag_gaussian", "action_dim": int(np.prod(act_space.shape))})
+    if not isinstance(out, dict) or {k: out.get(k) for k in want} != want or \
+            (n is None and not isinstance(out.get("log_std"), bool)):
+        raise ValueError(f"path: {json_path} has no valid 'output' block for its action space: expected "
+                         f"{want | ({'log_std': 'true/false'} if n is None else {})}, got {out!r}")
+    return out
+
+
+def _shapes(layers: list[dict], json_path: Path) -> dict[str, tuple[int, ...]]:
+    """The state dict's keys and shapes the layer list asks for (nothing built)."""
+    out: dict[str, tuple[int, ...]] = {}
+
+    def size(spec: dict, key: str, i: int) -> int:
+        v = spec.get(key)
+        if type(v) is not int or not 0 < v <= 65536:
+            raise ValueError(f"path: {json_path} layers[{i}].{key} must be an integer in [1, 65536], got {v!r}")
+        return v
+
+    for i, spec in enumerate(layers):
+        if spec.get("type") == "linear":
+            out[f"{i}.weight"], out[f"{i}.bias"] = (size(spec, "out", i), size(spec, "in", i)), (size(spec, "out", i),)
+        elif spec.get("type") == "layer_norm":
+            out[f"{i}.weight"] = out[f"{i}.bias"] = (size(spec, "dim", i),)
+    return out
+
+
+def _load_net(layers: list[dict], raw: bytes, pt_path: Path, json_path: Path):
+    """The network of `layers` with the weights `raw` (policy.pt's bytes), after its shapes were checked."""
+    import io
+
+    import torch
+
+    want = _shapes(layers, json_path)
+    n = sum(int(np.prod(s)) for s in want.values())
+    if 4 * n > len(raw):  # before reading or building anything
+        raise ValueError(f"path: {json_path} asks for a network of {n:,} parameters ({4 * n / 1e6:,.1f} MB of "
+                         f"float32), but {pt_path.name} is {len(raw):,} bytes: the weights cannot fill it (refused "
+                         "before building it)")
+    try:
+        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
+    except Exception as e:  # noqa: BLE001 - a damaged archive or a refused object fails in many ways
+        first = str(e).strip().splitlines()[0][:200] if str(e).strip() else type(e).__name__
+        raise ValueError(f"path: {pt_path} is not a readable state dict of tensors ({first})") from None
+    got = {k: tuple(v.shape) for k, v in state.items()} if isinstance(state, dict) and all(
+        isinstance(v, torch.Tensor) for v in state.values()) else None
+    if got != want:
+        diff = "not a state dict of tensors" if got is None else "; ".join(
+            f"{k}: {want.get(k, 'absent')} in the json, {got.get(k, 'absent')} in the file"
+            for k in sorted(set(want) | set(got), key=str) if want.get(k) != got.get(k))[:400]
+        raise ValueError(f"path: {pt_path} does not hold the weights {json_path} describes ({diff})")
+    try:
+        net = build_mlp(layers)
+        net.load_state_dict(state)
+    except (KeyError, TypeError, RuntimeError, ValueError) as e:
+        first = str(e).strip().splitlines()[0] if str(e).strip() else type(e).__name__
+        raise ValueError(f"path: {pt_path} does not hold the weights {json_path} describes ({first})") from None
+    net.eval()
+    for p in net.parameters():
+        p.requires_grad_(False)
+    return net

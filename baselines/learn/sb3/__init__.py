@@ -32,13 +32,14 @@ __all__ = [
 
 def _factory(algo: str | None):
     def make(config=None, path: str | None = None, deterministic: bool = True,
-             trust_model_code: bool = False) -> LearnedPolicy:
+             trust_model_code: bool = False, pin: dict | None = None) -> LearnedPolicy:
         """A saved SB3 model as a team policy, loaded safely (weights + json; see `safe_load`) unless
-        `trust_model_code`; refused (`ValueError`) when it does not fit `config`."""
+        `trust_model_code`; refused (`ValueError`) when it does not fit `config`; `pin`: the sha256 the files
+        must have (`baselines.learn.modelfile`)."""
         if path is None:
             raise ValueError(f"path: {algo or 'sb3'} policy needs path='models/NAME.zip'")
         return LearnedPolicy.load(path, algo=algo, deterministic=deterministic, trust_model_code=trust_model_code,
-                                  config=config)
+                                  config=config, pin=pin)
 
     return make
 

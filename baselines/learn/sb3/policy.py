@@ -13,6 +13,7 @@ import auv_hunt_env
 
 from ...policies.rollout import rollout
 from ...policies.scripted.chase import ChasePolicy
+from ..modelfile import model_paths
 
 __all__ = ["LearnedPolicy", "ChasePolicy", "ALGOS", "load_model", "evaluate", "model_paths"]
 
@@ -31,17 +32,16 @@ def _algo_class(algo: str):
     return {"ppo": sb3.PPO, "sac": sb3.SAC, "a2c": sb3.A2C}[algo]
 
 
-def model_paths(path: str | Path) -> tuple[Path, Path]:
-    """(model .zip, config .json) for `models/NAME` or `models/NAME.zip`."""
-    p = Path(path)
-    stem = p.with_suffix("") if p.suffix == ".zip" else p
-    return stem.with_name(stem.name + ".zip"), stem.with_name(stem.name + ".json")
-
-
-def load_model(path: str | Path, algo: str | None = None, device: str = "cpu", *, trust_model_code: bool = False):
+def load_model(path: str | Path, algo: str | None = None, device: str = "cpu", *, trust_model_code: bool = False,
+               pin: dict | None = None, env: Any = None, **kwargs: Any):
     """Load the full SB3 model object (to resume training). This unpickles the zip's `data` entry, which runs
     any code stored there: only with `trust_model_code=True`, for files you trust (`LearnedPolicy.load` is safe).
-    `algo` from the argument, the config json beside it, or tried in turn."""
+    `algo` from the argument, the config json beside it, or tried in turn; the zip is read once (checked
+    against `pin`, see `modelfile`) and loaded from those bytes; `env` and `kwargs` go to SB3's `load`."""
+    import io
+
+    from ..modelfile import read
+
     zip_path, json_path = model_paths(path)
     if not trust_model_code:
         raise ValueError(f"path: loading {zip_path} as a full SB3 object runs code stored in the file; pass "
@@ -49,11 +49,12 @@ def load_model(path: str | Path, algo: str | None = None, device: str = "cpu", *
                          "LearnedPolicy.load / baselines.make (weights only)")
     if not zip_path.exists():
         raise ValueError(f"path: no model file {zip_path}")
+    raw = read(zip_path, pin, "model")
     if algo is None and json_path.exists():
         algo = _read_json(json_path).get("train", {}).get("algo")
     for name in [algo] if algo else list(ALGOS):
         try:
-            return _algo_class(name).load(zip_path, device=device)
+            return _algo_class(name).load(io.BytesIO(raw), env=env, device=device, **kwargs)
         except (ValueError, KeyError, RuntimeError, AttributeError, AssertionError, EOFError) as e:
             if algo:
                 raise ValueError(f"path: {zip_path} is not a readable {name} model ({type(e).__name__}: {e})") \
@@ -61,10 +62,16 @@ def load_model(path: str | Path, algo: str | None = None, device: str = "cpu", *
     raise ValueError(f"path: {zip_path} is not a PPO, SAC, A2C or RecurrentPPO model")
 
 
-def _read_json(path: Path) -> dict:
+def _read_json(path: Path, pin: dict | None = None) -> dict:
+    from ..modelfile import MAX_JSON_BYTES, read
+
+    if pin is not None and pin.get("json") is None:
+        return {}
     try:
-        out = json.loads(Path(path).read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+        out = json.loads(read(path, pin, "json", MAX_JSON_BYTES))
+    except (UnicodeDecodeError, ValueError) as e:
+        if str(e).startswith("path: "):
+            raise
         raise ValueError(f"{path}: not readable json ({e})") from None
     if not isinstance(out, dict):
         raise ValueError(f"{path}: not a json object")
@@ -92,9 +99,10 @@ class LearnedPolicy:
 
     @classmethod
     def load(cls, path: str | Path, algo: str | None = None, deterministic: bool = True,
-             trust_model_code: bool = False, config: Any = None, **_: Any) -> LearnedPolicy:
+             trust_model_code: bool = False, config: Any = None, pin: dict | None = None, **_: Any) -> LearnedPolicy:
         """Load `models/NAME(.zip)` from its weights and NAME.json, nothing unpickled (see `safe_load`);
-        `trust_model_code=True` loads the full SB3 object instead (runs code from the file). With `config`,
+        `trust_model_code=True` loads the full SB3 object instead (runs code from the file). With a `pin`
+        ({"model": sha256, "json": sha256}), the files read must be the ones hashed (`modelfile`). With `config`,
         a model whose observation or action space does not fit that config's team raises `ValueError`; a model
         trained with padded observations (`obs_max_auvs` / `obs_max_targets` in its json) gets the env's
         observations padded to its layout when the scenario's teams fit the padding."""
@@ -102,11 +110,11 @@ class LearnedPolicy:
 
         zip_path, json_path = model_paths(path)
         if trust_model_code:
-            meta = _read_json(json_path) if json_path.exists() else {}
-            pol = cls(load_model(path, algo, trust_model_code=True), deterministic,
+            meta = _read_json(json_path, pin) if json_path.exists() or pin else {}
+            pol = cls(load_model(path, algo, trust_model_code=True, pin=pin), deterministic,
                       (meta.get("train") or {}).get("team"))
         else:
-            module, meta = load_policy(zip_path, json_path, algo)
+            module, meta = load_policy(zip_path, json_path, algo, pin)
             pol = cls(module, deterministic, meta["train"].get("team", "pursuers"))
         if config is not None:
             trained = meta.get("config") or {}

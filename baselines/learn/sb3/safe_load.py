@@ -8,27 +8,31 @@ execute:
     spaces) and the network (`policy`: net_arch, activation_fn; the algorithm's SB3 defaults when absent);
   - the weights: the zip's `policy.pth`, a state dict read with `torch.load(..., weights_only=True)`
     (the same rule as the RLlib loader), loaded into the SB3 policy class with `strict=True`.
+Both files are read once (`modelfile.read`: capped, and checked against a `pin` of their sha256 when one is
+given); the network the json asks for is checked against the size of the weights before it is built
+(`weights.check_size`), so a json cannot make the loader allocate what the file does not hold.
 The result is the SB3 policy module itself, so `predict` gives the same actions as the full model.
 Loading the full SB3 object (`trust_model_code=True`) runs code from the file and is opt-in.
 """
 
 from __future__ import annotations
 
-import io
 import json
 import math
-import zipfile
 from pathlib import Path
 from typing import Any, NoReturn
 
 from auv_hunt_env import Circle, HuntConfig, MovingCircle, Polygon
 
+from .. import modelfile
 from ..spaces import team_spaces
+from . import weights
+from .weights import MAX_WEIGHTS_BYTES
 
-__all__ = ["ALGO_DEFAULTS", "ACTIVATIONS", "read_meta", "config_from_json", "network_json",
-           "load_policy", "MAX_WEIGHTS_BYTES"]
+__all__ = ["ALGO_DEFAULTS", "ACTIVATIONS", "read_meta", "config_from_json", "network_json", "load_policy",
+           "MAX_WEIGHTS_BYTES", "MAX_LAYERS"]
 
-MAX_WEIGHTS_BYTES = 1 << 30
+MAX_LAYERS = 64  # hidden layers of one net_arch list
 ALGO_DEFAULTS = {  # SB3's MlpPolicy defaults
     "ppo": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "activation_fn": "Tanh"},
     "a2c": {"net_arch": {"pi": [64, 64], "vf": [64, 64]}, "activation_fn": "Tanh"},
@@ -44,13 +48,13 @@ def _bad(path: Path, why: str) -> ValueError:
     return ValueError(f"path: {path} is not a well-formed model: {why}")
 
 
-def read_meta(zip_path: Path, json_path: Path) -> dict:
-    """The model's json, checked for the fields the loader needs."""
-    if not json_path.is_file():
+def read_meta(zip_path: Path, json_path: Path, raw: bytes | None = None) -> dict:
+    """The model's json (its bytes `raw`, else read from `json_path`), checked for the fields the loader needs."""
+    if raw is None and not json_path.is_file():
         return _missing(zip_path, json_path)
     try:
-        meta = json.loads(json_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError) as e:
+        meta = json.loads(modelfile.read(json_path, limit=modelfile.MAX_JSON_BYTES) if raw is None else raw)
+    except (UnicodeDecodeError, ValueError) as e:
         raise _bad(json_path, f"not readable json ({e})") from None
     train = meta.get("train") if isinstance(meta, dict) else None
     if not isinstance(train, dict) or not isinstance(meta.get("config"), dict):
@@ -103,12 +107,13 @@ def _net(meta: dict, algo: str, path: Path) -> dict:
     arch, act = net.get("net_arch"), net.get("activation_fn")
 
     def layers(x):
-        return isinstance(x, list) and all(isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 65536
-                                           for n in x)
+        return isinstance(x, list) and len(x) <= MAX_LAYERS and all(
+            isinstance(n, int) and not isinstance(n, bool) and 0 < n <= 65536 for n in x)
 
     if not (layers(arch) or (isinstance(arch, dict) and set(arch) <= {"pi", "vf", "qf"}
                              and all(layers(v) for v in arch.values()))):
-        raise _bad(path, f"policy.net_arch must be a list of layer sizes or {{pi, vf}} lists, got {arch!r}")
+        raise _bad(path, f"policy.net_arch must be a list of at most {MAX_LAYERS} layer sizes in [1, 65536] or "
+                         f"{{pi, vf}} such lists, got {_short(arch)}")
     if act not in ACTIVATIONS:
         raise _bad(path, f"policy.activation_fn must be one of {list(ACTIVATIONS)}, got {act!r}")
     out = {"net_arch": arch, "activation_fn": act}
@@ -150,39 +155,50 @@ def _plain(v: Any, typ: type) -> bool:
     return type(v) is int and 0 < v <= 65536
 
 
-def _weights(zip_path: Path) -> dict:
+def _short(v: Any, n: int = 120) -> str:
+    text = repr(v)
+    return text if len(text) <= n else text[:n] + "..."
+
+
+def _features(net: dict, obs_space: Any, json_path: Path) -> int:
+    """The number of features the MLP gets: the observation's size, or what the json's extractor makes of it."""
+    if "features_extractor" not in net:
+        return math.prod(obs_space.shape)
+    cls, kwargs = net["features_extractor"]
+    try:
+        return int(cls(obs_space, **kwargs).features_dim)
+    except (ValueError, TypeError, RuntimeError) as e:
+        raise _bad(json_path, f"policy.features_extractor does not fit the model's observations ({e})") from None
+
+
+def _build(cls: type, obs_space: Any, act_space: Any, net: dict, json_path: Path) -> Any:
     import torch
 
+    extra = {k: net[k] for k in LSTM_KEYS if k in net}
+    if "features_extractor" in net:
+        extra["features_extractor_class"], extra["features_extractor_kwargs"] = net["features_extractor"]
     try:
-        with zipfile.ZipFile(zip_path) as z:
-            if "policy.pth" not in z.namelist():
-                raise _bad(zip_path, "no policy.pth in the zip (not a Stable-Baselines3 model)")
-            if z.getinfo("policy.pth").file_size > MAX_WEIGHTS_BYTES:
-                raise _bad(zip_path, "policy.pth is larger than 1 GiB")
-            raw = z.read("policy.pth")
-    except (zipfile.BadZipFile, OSError, EOFError) as e:
-        raise _bad(zip_path, f"not a readable zip ({e})") from None
-    try:
-        state = torch.load(io.BytesIO(raw), map_location="cpu", weights_only=True)
-    except Exception as e:  # noqa: BLE001 - the unpickler's refusals come in several types
-        raise _bad(zip_path, f"policy.pth is not a plain state dict of tensors ({type(e).__name__}: "
-                             f"{str(e).splitlines()[0] if str(e) else ''})") from None
-    if not isinstance(state, dict) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
-                                              for k, v in state.items()):
-        raise _bad(zip_path, "policy.pth is not a state dict of tensors")
-    return state
+        return cls(obs_space, act_space, lambda _: 0.0, net_arch=net["net_arch"],
+                   activation_fn=getattr(torch.nn, net["activation_fn"]), **extra)
+    except (ValueError, TypeError, RuntimeError, AssertionError) as e:
+        raise _bad(json_path, f"cannot build the network of its policy block ({type(e).__name__}: "
+                              f"{str(e).splitlines()[0][:200] if str(e) else ''})") from None
 
 
-def load_policy(zip_path: Path, json_path: Path, algo: str | None = None) -> tuple[Any, dict]:
-    """(SB3 policy module in eval mode with the zip's weights, the model's json); nothing is unpickled."""
-    import torch
+def load_policy(zip_path: Path, json_path: Path, algo: str | None = None,
+                pin: dict | None = None) -> tuple[Any, dict]:
+    """(SB3 policy module in eval mode with the zip's weights, the model's json); nothing is unpickled. With a
+    `pin` ({"model": sha256, "json": sha256}), the bytes read must be the ones hashed (see `modelfile`)."""
     from stable_baselines3.common.policies import ActorCriticPolicy
     from stable_baselines3.sac.policies import SACPolicy
 
     zip_path, json_path = Path(zip_path), Path(json_path)
     if not zip_path.is_file():
         raise ValueError(f"path: no model file {zip_path}")
-    meta = read_meta(zip_path, json_path)
+    if not json_path.is_file() and (pin is None or pin.get("json") is None):
+        _missing(zip_path, json_path)
+    raw_zip = modelfile.read(zip_path, pin, "model")
+    meta = read_meta(zip_path, json_path, modelfile.read(json_path, pin, "json", modelfile.MAX_JSON_BYTES))
     trained = meta["train"]["algo"]
     if algo is not None and algo != trained:
         raise ValueError(f"path: {zip_path} is an {trained} model (train.algo in {json_path.name}), not {algo}")
@@ -192,15 +208,14 @@ def load_policy(zip_path: Path, json_path: Path, algo: str | None = None) -> tup
         raise _bad(json_path, str(e)) from None
     net = _net(meta, trained, json_path)
     obs_space, act_space = team_spaces(cfg, meta["train"].get("team", "pursuers"))
+    pth = weights.entry(raw_zip, zip_path)
+    state = weights.state_dict(pth, f"{zip_path}: policy.pth")  # read, not trusted: at most the file's size
+    needed = weights.min_parameters(trained, net, _features(net, obs_space, json_path), weights.action_dims(act_space))
+    weights.check_size(needed, len(pth), json_path, zip_path)
     cls = SACPolicy if trained == "sac" else ActorCriticPolicy
-    extra = {k: net[k] for k in LSTM_KEYS if k in net}
-    if "features_extractor" in net:
-        extra["features_extractor_class"], extra["features_extractor_kwargs"] = net["features_extractor"]
     if trained == "recurrent_ppo":
         from sb3_contrib.common.recurrent.policies import RecurrentActorCriticPolicy as cls
-    policy = cls(obs_space, act_space, lambda _: 0.0, net_arch=net["net_arch"],
-                 activation_fn=getattr(torch.nn, net["activation_fn"]), **extra)
-    state = _weights(zip_path)
+    policy = _build(cls, obs_space, act_space, net, json_path)
     try:
         policy.load_state_dict(state, strict=True)
     except RuntimeError as e:
