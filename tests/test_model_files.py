@@ -103,7 +103,7 @@ def test_a_features_extractor_that_does_not_fit_names_the_json(tmp_path):
 
 
 def _rllib_export(out: Path, hidden: int) -> Path:
-    from baselines import rllib
+    from baselines.learn.rllib import policy as rllib
     from baselines.bench.atomic import write_json
 
     obs_space, act_space = rllib.team_spaces(CFG)
