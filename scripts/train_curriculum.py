@@ -16,7 +16,9 @@ Phases (each skipped when its output exists, so rerunning the command resumes):
               shadow mode labels every step (fed the learner's trajectory)
   4. ppo      NAME.zip / NAME.json / NAME_curve.png: PPO (RecurrentPPO with --recurrent) from the cloned
               weights through the curriculum, advanced on eval success (baselines.learn.sb3.curriculum)
-Weights are saved as torch state dicts and loaded with torch.load(weights_only=True).
+Weights are saved as torch state dicts and loaded with torch.load(weights_only=True); OUT.zip is resumed from its
+weights only, after OUT.json is checked to be this run's (--trust-model-code: the full SB3 object, running code
+stored in the file).
 """
 
 from __future__ import annotations
@@ -65,9 +67,15 @@ def _save_policy(policy, path: Path, meta: dict) -> None:
 
 
 def _load_policy(policy, path: Path) -> None:
-    import torch
+    """The cloned weights NAME_bc.pth into `policy` (read once, capped, tensors only; a mismatch names the file)."""
+    from baselines.learn.modelfile import read
+    from baselines.learn.sb3.weights import state_dict
 
-    policy.load_state_dict(torch.load(path, weights_only=True))
+    try:
+        policy.load_state_dict(state_dict(read(path), str(path)))
+    except RuntimeError as e:
+        raise ValueError(f"{path}: its weights do not fit this run's network ({str(e).splitlines()[0]}); remove it "
+                         "to clone again") from None
 
 
 def plot_imitation(phases: dict, path: Path, stage: str) -> None:
@@ -112,7 +120,11 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--eval-episodes", type=int, default=10)
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--resume", action="store_true", help="(the default behaviour: finished phases are skipped)")
+    ap.add_argument("--resume", action="store_true", help="(the default behaviour: finished phases are skipped; "
+                    "OUT.zip continues from its weights after its json is checked to be this run's)")
+    ap.add_argument("--trust-model-code", action="store_true",
+                    help="resume OUT.zip as the full SB3 object, which runs code stored in the file (only for your "
+                         "own files; default: weights, optimizer state and counters only)")
     ap.add_argument("--no-progress", action="store_true")
     a = ap.parse_args(argv)
     if a.demo_stride < 1:
@@ -253,12 +265,16 @@ def main(argv: list[str] | None = None) -> int:
             log["bc_eval"] = res
             save_log()
             print(f"[bc eval] {res}", flush=True)
-    rec = train_curriculum(a.out, stages=stages, timesteps=a.timesteps, stage_timesteps=a.stage_timesteps,
-                           advance_at=a.advance_at, eval_every=a.eval_every, eval_episodes=a.eval_episodes,
-                           seed=a.seed, recurrent=a.recurrent, init_policy=policy, features=a.features,
-                           resume=zip_path.exists(), progress=not a.no_progress,
-                           extra={"command": "python scripts/train_curriculum.py " + " ".join(sys.argv[1:]),
-                                  "imitation": not a.no_imitation})
+    try:
+        rec = train_curriculum(str(zip_path), stages=stages, timesteps=a.timesteps, stage_timesteps=a.stage_timesteps,
+                               advance_at=a.advance_at, eval_every=a.eval_every, eval_episodes=a.eval_episodes,
+                               seed=a.seed, recurrent=a.recurrent, init_policy=policy, features=a.features,
+                               resume=zip_path.exists(), progress=not a.no_progress,
+                               trust_model_code=a.trust_model_code,
+                               extra={"command": "python scripts/train_curriculum.py " + " ".join(sys.argv[1:]),
+                                      "imitation": not a.no_imitation})
+    except ValueError as e:  # e.g. --resume of another run's checkpoint: one line, nothing written
+        ap.error(str(e))
     log["phases"]["ppo"] = {"timesteps": rec["timesteps_done"], "wall_time_s": rec["wall_time_s"]}
     save_log()
     last = rec["history"][-1]

@@ -45,12 +45,13 @@ def test_resume_refuses_another_run_naming_the_field(trained, over, named):
     assert ((tmp_path / "run.json").read_bytes(), (tmp_path / "run.zip").read_bytes()) == before
 
 
-def test_resume_loads_code_only_when_trusted(trained):
+def test_resume_is_weights_only_unless_trusted(trained):
+    """Weights-only by default (issue 24; tests/test_resume_safety.py poisons the file); the full object if trusted."""
     tmp_path, rec = trained
-    with pytest.raises(ValueError, match="--trust-model-code"):
-        train(**_kw(tmp_path, timesteps=200, resume=True))
-    again = train(**_kw(tmp_path, timesteps=rec["timesteps_done"] + 1, resume=True, trust_model_code=True))
+    again = train(**_kw(tmp_path, timesteps=rec["timesteps_done"] + 1, resume=True))
     assert again["timesteps_done"] > rec["timesteps_done"]
+    third = train(**_kw(tmp_path, timesteps=again["timesteps_done"] + 1, resume=True, trust_model_code=True))
+    assert third["timesteps_done"] > again["timesteps_done"]
 
 
 def test_truncated_checkpoint_is_named(trained):

@@ -103,8 +103,8 @@ def test_a_features_extractor_that_does_not_fit_names_the_json(tmp_path):
 
 
 def _rllib_export(out: Path, hidden: int) -> Path:
-    from baselines.learn.rllib import policy as rllib
     from baselines.bench.atomic import write_json
+    from baselines.learn.rllib import policy as rllib
 
     obs_space, act_space = rllib.team_spaces(CFG)
     layers = [{"type": "linear", "in": obs_space.shape[0], "out": hidden}, {"type": "tanh"},

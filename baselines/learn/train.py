@@ -4,7 +4,7 @@
         --seed 0 --out models/ppo_pursuers_hunt_small
     .venv/bin/python scripts/train.py --team targets --scenario evade_small --opponent ipf --timesteps 500000 \\
         --out models/ppo_targets_evade_small
-    ... --resume --trust-model-code continue your own checkpoint models/NAME.zip up to --timesteps
+    ... --resume                   continue the checkpoint models/NAME.zip up to --timesteps (weights only)
     ... --set collision=penalty --set reward_approach=1.0   HuntConfig overrides (validated)
     .venv/bin/python scripts/train.py --evaluate models/NAME --against random,ipf,pf --eval-episodes 50
                                     evaluate a trained model and scripted policies on its scenario, same seeds
@@ -43,10 +43,10 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--eval-episodes", type=int, default=20)
     ap.add_argument("--resume", action="store_true",
                     help="continue the checkpoint models/NAME.zip of the same run (team, scenario, config, algo, "
-                         "seed, opponent; refused naming any difference); needs --trust-model-code")
+                         "seed, opponent; refused naming any difference) from its weights only")
     ap.add_argument("--trust-model-code", action="store_true",
-                    help="allow loading the full SB3 object of the checkpoint, which runs code stored in the file "
-                         "(only for your own files)")
+                    help="--resume loads the full SB3 object of the checkpoint, which runs code stored in the file "
+                         "(only for your own files; default: weights, optimizer state and counters only)")
     ap.add_argument("--save-every", type=int, default=10_000,
                     help="timesteps between checkpoints (atomic; default 10000; 0: only at evaluations)")
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="HuntConfig override (repeatable)")

@@ -3,7 +3,8 @@
 NAME.json carries the run's identity (`train`: team, scenario, algo, seed, opponent; `config`: the full
 HuntConfig), the network (`policy`, for safe loading), `model_sha256` of the zip it describes, the project
 version and code hash. `check_resume` refuses a checkpoint of another run, naming each differing field,
-and a torn or corrupt file, naming it; `save_model` writes a model and its json for any SB3 model.
+and a torn or corrupt file, naming it, and returns the bytes it checked (what `resume.load` loads);
+`save_model` writes a model and its json for any SB3 model.
 """
 
 from __future__ import annotations
@@ -25,9 +26,9 @@ __all__ = ["IDENTITY_FIELDS", "run_identity", "save_checkpoint", "save_model", "
 IDENTITY_FIELDS = ("team", "scenario", "algo", "seed", "opponent")
 
 
-def run_identity(train: dict, config: dict) -> dict:
-    """What a checkpoint must share with the run resuming it."""
-    return {k: train.get(k) for k in IDENTITY_FIELDS} | {"config": config}
+def run_identity(train: dict, config: dict | None, fields: tuple[str, ...] = IDENTITY_FIELDS) -> dict:
+    """What a checkpoint must share with the run resuming it (`fields` of its `train`, and `config` unless None)."""
+    return {k: train.get(k) for k in fields} | ({"config": config} if config is not None else {})
 
 
 def check_writable(folder: Path, out: Any) -> None:
@@ -83,17 +84,27 @@ def read_json(path: Path, what: str = "the checkpoint's record") -> dict:
     return out
 
 
-def check_resume(zip_path: Path, json_path: Path, train: dict, config: dict) -> dict:
-    """The checkpoint's json after checking it belongs to this run and matches an intact zip."""
+def check_resume(zip_path: Path, json_path: Path, train: dict, config: dict | None,
+                 fields: tuple[str, ...] = IDENTITY_FIELDS) -> tuple[dict, bytes]:
+    """(the checkpoint's json, the zip's bytes) after checking the json belongs to this run (`fields` of `train`,
+    and `config` unless None) and describes these very bytes (its `model_sha256`); `resume.load` loads them."""
+    from ..modelfile import read, zip_damage
+
     if not json_path.exists():
-        raise ValueError(f"--resume: {zip_path} has no {json_path.name}, which names the run it belongs to")
+        raise ValueError(f"--resume: {zip_path} has no {json_path.name}, which names the run it belongs to; use "
+                         "another --out, or remove the zip to train afresh")
     rec = read_json(json_path)
-    diff = ident.differences(run_identity(rec["train"], rec.get("config")), run_identity(train, config))
+    theirs = run_identity(rec["train"], None if config is None else rec.get("config"), fields)
+    diff = ident.differences(theirs, run_identity(train, config, fields))
     if diff:
         raise ValueError(f"--resume: {zip_path} was trained by another run; differences (checkpoint -> this "
                          f"run): {'; '.join(diff)}. Use another --out, or the checkpoint's settings")
+    raw = read(zip_path)
+    damage = zip_damage(raw)
     try:
-        with zipfile.ZipFile(zip_path) as z:
+        if damage:
+            raise zipfile.BadZipFile(damage)
+        with zipfile.ZipFile(io.BytesIO(raw)) as z:
             bad = z.testzip()
             names = z.namelist()
     except (zipfile.BadZipFile, OSError, EOFError) as e:
@@ -101,7 +112,7 @@ def check_resume(zip_path: Path, json_path: Path, train: dict, config: dict) -> 
     if bad is not None or "data" not in names or "policy.pth" not in names:
         raise ValueError(f"--resume: {zip_path} is corrupt (entry {bad or 'data/policy.pth'} damaged or missing)")
     want = rec.get("model_sha256")
-    if want is not None and ident.file_sha256(zip_path) != want:
+    if want is not None and hashlib.sha256(raw).hexdigest() != want:
         raise ValueError(f"--resume: {zip_path} is not the model {json_path.name} describes (sha256 differs: "
                          "written by another run, or interrupted between the two files)")
-    return rec
+    return rec, raw

@@ -8,7 +8,10 @@ Files of a run `out=models/NAME`:
   NAME_curve.png    eval success rate vs timesteps, stage changes marked
 
 Every stage keeps the same number of slots (`slots` agent slots: `slots // n_auvs` env copies), so the model's
-rollout buffer is unchanged when the stage changes. A stage ends when its evaluation success rate reaches
+rollout buffer is unchanged when the stage changes (the model moves to the new stage's env in memory).
+`resume` continues NAME.zip after `checkpoint.check_resume` (`CURRICULUM_FIELDS` must match, the zip must be
+the one NAME.json describes) from its weights only (`resume.load`); `trust_model_code` loads the full SB3 object
+(runs code from the file). A stage ends when its evaluation success rate reaches
 `advance_at` (or after `stage_timesteps`); the last stage runs until `timesteps`.
 """
 
@@ -22,15 +25,19 @@ from typing import Any
 import auv_hunt_env
 
 from ... import identity
+from . import resume as resuming
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
-from .checkpoint import save_checkpoint
+from .checkpoint import check_resume, save_checkpoint
 from .imitation import recurrent_kwargs
 from .policy import LearnedPolicy, evaluate, model_paths
 from .vec_env import make_vec_env
 
-__all__ = ["train_curriculum", "extractor_kwargs", "curriculum_algo", "plot_curriculum", "stage_success", "EVAL_SEED"]
+__all__ = ["train_curriculum", "extractor_kwargs", "curriculum_algo", "plot_curriculum", "stage_success", "EVAL_SEED",
+           "CURRICULUM_FIELDS"]
 
 EVAL_SEED = 10_000  # evaluation seeds during training (disjoint from the benchmark's and the demos')
+# what a checkpoint must share with the run resuming it (the budgets and eval settings may change)
+CURRICULUM_FIELDS = ("team", "stages", "algo", "seed", "slots", "recurrent", "net_arch", "features", "init")
 
 
 def curriculum_algo(recurrent: bool):
@@ -79,7 +86,7 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                      eval_episodes: int = 10, seed: int = 0, slots: int = 24, recurrent: bool = False,
                      init_policy: Any = None, resume: bool = False, progress: bool = True,
                      net_arch: tuple[int, ...] = (256, 256), lstm: int = 64, features: bool = False,
-                     extra: dict | None = None) -> dict[str, Any]:
+                     extra: dict | None = None, trust_model_code: bool = False) -> dict[str, Any]:
     """Train one model through `stages` (see the module docstring); `init_policy`: an SB3 policy (e.g. cloned
     from IPF by `imitation.bc_train`) whose weights start a fresh run; `features`: the `features.HuntFeatures`
     extractor (the stages must share the area, which its metric features assume). Returns the json record."""
@@ -95,9 +102,10 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                 features=features)
     extractor = extractor_kwargs(stages) if features else {}
     state: dict[str, Any] = {"stage": 0, "stage_start": 0, "history": [], "wall_time_s": 0.0}
-    model = None
-    if resume and zip_path.exists() and json_path.exists():
-        state.update(json.loads(json_path.read_text()).get("curriculum", {}))
+    model = raw = None
+    if resume and zip_path.exists():  # another run's checkpoint, or a zip its json does not describe: refused
+        rec, raw = check_resume(zip_path, json_path, args | {"team": "pursuers"}, None, CURRICULUM_FIELDS)
+        state.update(_state(rec, len(stages), json_path))
     t0 = time.perf_counter()
     wall_before = state["wall_time_s"]
 
@@ -117,23 +125,26 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                 "timesteps_done": int(m.num_timesteps), "wall_time_s": state["wall_time_s"],
                 "history": state["history"], "curriculum": state}
 
+    def fresh(venv):
+        return cls("MlpLstmPolicy" if recurrent else "MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
+                   policy_kwargs=dict(net_arch=dict(pi=list(net_arch), vf=list(net_arch)),
+                                      **(recurrent_kwargs(lstm) if recurrent else {}), **extractor),
+                   **_ppo_kwargs(venv.num_envs, init_policy is not None))
+
     while True:
         k = state["stage"]
         venv = venv_of(k)
-        if model is None and resume and zip_path.exists():
-            model = cls.load(zip_path, env=venv, device="cpu")
-            print(f"[curriculum] resuming {zip_path} at {model.num_timesteps} timesteps, stage {stages[k]}")
+        if model is None and raw is not None:
+            model = resuming.load(raw, zip_path, lambda v=venv: fresh(v), trust_model_code, cls, venv)
+            print(f"[curriculum] resuming {zip_path} at {model.num_timesteps} timesteps, stage {stages[k]}"
+                  + (" (the full SB3 object: trusted)" if trust_model_code else " (weights only)"))
         elif model is None:
-            pol = "MlpLstmPolicy" if recurrent else "MlpPolicy"
-            model = cls(pol, venv, seed=seed, device="cpu", verbose=0,
-                        policy_kwargs=dict(net_arch=dict(pi=list(net_arch), vf=list(net_arch)),
-                                           **(recurrent_kwargs(lstm) if recurrent else {}), **extractor),
-                        **_ppo_kwargs(venv.num_envs, init_policy is not None))
+            model = fresh(venv)
             if init_policy is not None:
                 model.policy.load_state_dict(init_policy.state_dict())
         else:
-            save_checkpoint(model, zip_path, json_path, record(model))  # same slots: reload with the new stage's env
-            model = cls.load(zip_path, env=venv, device="cpu")
+            save_checkpoint(model, zip_path, json_path, record(model))  # same slots: the new stage's env
+            model = resuming.transfer(model, fresh(venv))
         last_stage = k == len(stages) - 1
         cfg = cfg_of(k)
         eval_cfg = cfg
@@ -186,6 +197,19 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
               f"(success {state['history'][-1]['success_rate']:.2f})")
         save_checkpoint(model, zip_path, json_path, record(model))
     return save_checkpoint(model, zip_path, json_path, record(model))
+
+
+def _state(rec: dict, n_stages: int, json_path: Path) -> dict[str, Any]:
+    """The `curriculum` block of a checkpoint's json, checked (a stage of this curriculum, plain numbers)."""
+    st = rec.get("curriculum")
+    ok = isinstance(st, dict) and type(st.get("stage")) is int and 0 <= st["stage"] < n_stages \
+        and type(st.get("stage_start", 0)) is int and isinstance(st.get("history", []), list) \
+        and all(isinstance(h, dict) for h in st.get("history", [])) \
+        and isinstance(st.get("wall_time_s", 0.0), (int, float))
+    if not ok:
+        raise ValueError(f"--resume: {json_path}: its curriculum block is not a state of this curriculum "
+                         f"({n_stages} stages), got {json.dumps(st)[:120]}")
+    return {k: st[k] for k in ("stage", "stage_start", "history", "wall_time_s") if k in st}
 
 
 def stage_success(history: list[dict]) -> dict[str, float]:

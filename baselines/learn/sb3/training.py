@@ -25,6 +25,7 @@ from baselines.bench.spec import parse_overrides
 from . import checkpoint
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, SaveCallback, TqdmCallback
 from .policy import ALGOS, LearnedPolicy, _algo_class, evaluate, model_paths
+from .resume import load as resume_model
 from .vec_env import TEAMS, make_vec_env
 
 __all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "pursuer_policy", "make_opponent", "train",
@@ -79,8 +80,8 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
 
     A checkpoint (zip + json, atomic) is written every `save_every` timesteps and at every evaluation.
     `resume` continues models/NAME.zip after `checkpoint.check_resume` (same team, scenario, config, algo,
-    seed, opponent; intact files); it loads the full SB3 object, which runs code stored in the file, so it
-    needs `trust_model_code=True`."""
+    seed, opponent; intact files), from its weights, optimizer state and counters only (`resume.load`);
+    `trust_model_code=True` loads the full SB3 object instead, which runs code stored in the file."""
     import torch
 
     torch.set_num_threads(1)
@@ -103,12 +104,9 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
                 n_envs=n_envs, eval_every=eval_every, eval_episodes=eval_episodes, overrides=overrides or {},
                 vec_cls=vec_cls, save_every=save_every)
     checkpoint.check_writable(zip_path.parent, out)
-    prior = None
+    prior = raw = None
     if resume and zip_path.exists():  # checked before anything is built or written
-        prior = checkpoint.check_resume(zip_path, json_path, args, identity.config_json(cfg))
-        if not trust_model_code:
-            raise ValueError(f"--resume loads the full SB3 object of {zip_path}, which runs code stored in the file; "
-                             "pass --trust-model-code (trust_model_code=True) if it is your own checkpoint")
+        prior, raw = checkpoint.check_resume(zip_path, json_path, args, identity.config_json(cfg))
     opp, opp_name = make_opponent(opponent, cfg) if team == "targets" else (None, None)
     venv = make_vec_env(cfg, team=team, n_envs=n_envs, seed=seed, opponent=opp, vec_cls=vec_cls)
     history: list[dict] = []
@@ -121,21 +119,25 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
         tb = str(zip_path.parent / "tb")
     except ImportError:
         pass
+
+    def fresh():
+        return cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
+                   **_algo_kwargs(algo, venv.num_envs))
+
     if prior is not None:
         history = prior.get("history", [])
         wall_before = prior.get("wall_time_s", 0.0)
         try:
-            model = cls.load(zip_path, env=venv, device="cpu", tensorboard_log=tb)
-        except Exception as e:  # noqa: BLE001 - SB3 fails on damaged files in many ways
+            model = resume_model(raw, zip_path, fresh, trust_model_code, cls, venv, tensorboard_log=tb)
+        except ValueError:
             venv.close()
-            raise ValueError(f"--resume: {zip_path} is not a loadable {algo} checkpoint "
-                             f"({type(e).__name__}: {e})") from None
-        print(f"[train] resuming {zip_path} at {model.num_timesteps} timesteps")
+            raise
+        print(f"[train] resuming {zip_path} at {model.num_timesteps} timesteps"
+              + (" (the full SB3 object: --trust-model-code)" if trust_model_code else " (weights only)"))
     else:
         if resume:
             print(f"[train] --resume: no checkpoint at {zip_path}; starting fresh")
-        model = cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
-                    **_algo_kwargs(algo, venv.num_envs))
+        model = fresh()
     done0 = model.num_timesteps
     t0 = time.perf_counter()
 

@@ -1,10 +1,11 @@
 """The tensors of an SB3 zip, read without running code or building anything first.
 
 `entry(raw, zip_path, name)` is one entry's bytes of the zip (a truncated or foreign file is named as such);
-`state_dict(raw, what)` reads a torch state dict with `torch.load(..., weights_only=True)`, telling a damaged
-archive from one that holds objects other than tensors; `min_parameters` is the least number of parameters the
-network a json asks for must have, so `check_size` refuses a network the weights cannot fill before a single
-tensor of it is allocated (the bound is tied to the size of the file: 4 bytes a float32 parameter).
+`torch_load(raw, what)` is `torch.load(..., weights_only=True)`, telling a damaged archive from one that holds
+objects other than tensors and plain containers; `state_dict` the same for a dict of tensors only.
+`min_parameters` is the least number of parameters the network a json asks for must have, so `check_size`
+refuses a network the weights cannot fill before a single tensor of it is allocated (the bound is tied to the
+size of the file: 4 bytes a float32 parameter).
 """
 
 from __future__ import annotations
@@ -19,7 +20,8 @@ from typing import Any
 
 from ..modelfile import zip_damage
 
-__all__ = ["MAX_WEIGHTS_BYTES", "entry", "state_dict", "min_parameters", "check_size", "action_dims"]
+__all__ = ["MAX_WEIGHTS_BYTES", "entry", "state_dict", "torch_load", "min_parameters", "check_size",
+           "action_dims"]
 
 MAX_WEIGHTS_BYTES = 1 << 30
 
@@ -52,6 +54,17 @@ def state_dict(raw: bytes, what: str) -> dict:
     """The state dict of tensors in `raw` (a torch archive, `what` names it); nothing but tensors is unpickled."""
     import torch
 
+    state = torch_load(raw, what)
+    if not isinstance(state, dict) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
+                                              for k, v in state.items()):
+        raise ValueError(f"path: {what} is not a plain state dict of tensors")
+    return state
+
+
+def torch_load(raw: bytes, what: str) -> Any:
+    """`torch.load(raw, weights_only=True)`: tensors and plain containers (an optimizer's state dict too)."""
+    import torch
+
     damage = zip_damage(raw) if raw[:4] == b"PK\x03\x04" else None  # torch's zip format (not the legacy one)
     if damage:
         raise ValueError(f"path: {what} is damaged: {damage.replace('zip directory', 'torch archive directory')}")
@@ -63,9 +76,6 @@ def state_dict(raw: bytes, what: str) -> dict:
     except Exception as e:  # noqa: BLE001 - a damaged archive fails in many ways (RuntimeError, ValueError, ...)
         raise ValueError(f"path: {what} is damaged: not a readable torch archive ({type(e).__name__}: "
                          f"{_first(e)})") from None
-    if not isinstance(state, dict) or not all(isinstance(k, str) and isinstance(v, torch.Tensor)
-                                              for k, v in state.items()):
-        raise ValueError(f"path: {what} is not a plain state dict of tensors")
     return state
 
 
