@@ -91,7 +91,7 @@ def plot_imitation(phases: dict, path: Path, stage: str) -> None:
 
 def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
-    ap.add_argument("--out", required=True, help="models/NAME")
+    ap.add_argument("--out", required=True, type=os.path.expanduser, help="models/NAME")
     ap.add_argument("--recurrent", action="store_true", help="LSTM policy (sb3-contrib RecurrentPPO)")
     ap.add_argument("--no-imitation", action="store_true", help="skip demos/BC/DAgger: PPO from scratch")
     ap.add_argument("--teacher", default="ipf", help="NAME[key=value;...]; NAME_markov resets its state every step "

@@ -2,7 +2,7 @@
 
     pip install -e ".[rllib]"          # in its own venv: ray[rllib] 2.60 pins gymnasium 1.2.2
     python scripts/train_rllib.py --scenario hunt_corners --iterations 50 --out runs/rllib_hunt_corners
-    python scripts/train_rllib.py ... --resume                 continue from OUT/checkpoint up to --iterations
+    python scripts/train_rllib.py ... --resume --trust-model-code   continue OUT/checkpoint up to --iterations
     python scripts/train_rllib.py ... --address auto --env-runners 8   on a running Ray cluster (`ray start --head`)
     python scripts/benchmark.py --scenario hunt_corners --policies ipf,rllib:runs/rllib_hunt_corners
 
@@ -119,8 +119,12 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--scenario", default="hunt_corners", choices=scenarios)
     ap.add_argument("--iterations", type=int, default=50, help="total training iterations (>= 1)")
-    ap.add_argument("--out", default=None, help="run directory (default runs/rllib_SCENARIO)")
-    ap.add_argument("--resume", action="store_true", help="continue from OUT/checkpoint")
+    ap.add_argument("--out", default=None, type=os.path.expanduser, help="run directory (default runs/rllib_SCENARIO)")
+    ap.add_argument("--resume", action="store_true",
+                    help="continue from OUT/checkpoint (the run of OUT/run.json; needs --trust-model-code)")
+    ap.add_argument("--trust-model-code", action="store_true",
+                    help="--resume restores OUT/checkpoint, whose pickled state runs code stored in it (only for "
+                         "your own runs)")
     ap.add_argument("--address", default=None, help="Ray cluster address (e.g. auto, or HOST:6379); default: local")
     ap.add_argument("--env-runners", type=int, default=0,
                     help="remote env runners (0: sample in the driver process, best on 2 cores)")
@@ -147,7 +151,14 @@ def main(argv: list[str] | None = None) -> int:
         run = {"scenario": a.scenario, "overrides": parse_overrides(a.set), "seed": a.seed,
                "batch_size": a.batch_size, "minibatch_size": a.minibatch_size, "epochs": a.epochs, "lr": a.lr,
                "hiddens": list(hiddens)}
-        out = Path(a.out or f"runs/rllib_{a.scenario}")
+        # absolute from here on: Ray's save_to_path takes a relative path for a URI without a scheme
+        out = Path(a.out or f"runs/rllib_{a.scenario}").expanduser().resolve()
+        if a.resume and (out / "checkpoint").exists() and not a.trust_model_code:
+            raise ValueError(f"--resume restores {out / 'checkpoint'}, an RLlib checkpoint whose state files are "
+                             "pickles: restoring it runs code stored there; pass --trust-model-code if it is your "
+                             "own run (or train afresh into another --out)")
+        if a.resume and (out / "checkpoint").exists() and not (out / "run.json").exists():
+            raise ValueError(f"--resume: {out} has a checkpoint but no run.json naming the run it belongs to")
         if a.resume and (out / "run.json").exists():
             saved = json.loads((out / "run.json").read_text())
             as_saved = json.loads(json.dumps(run, default=str))  # tuples as the lists run.json holds

@@ -38,7 +38,9 @@ def run_dir(tmp_path_factory):
     assert script.main([*TINY, "--iterations", "1", "--out", str(out)]) == 0
     first = json.loads((out / "checkpoint" / "history.json").read_text())
     assert len(first) == 1
-    assert script.main([*TINY, "--iterations", "2", "--out", str(out), "--resume"]) == 0
+    with pytest.raises(SystemExit):  # the checkpoint's state is pickled: restoring it runs code, so opt in
+        script.main([*TINY, "--iterations", "2", "--out", str(out), "--resume"])
+    assert script.main([*TINY, "--iterations", "2", "--out", str(out), "--resume", "--trust-model-code"]) == 0
     return out
 
 
@@ -57,7 +59,39 @@ def test_checkpoint_resume_and_metrics(run_dir):
 def test_resume_refuses_other_settings(run_dir):
     with pytest.raises(SystemExit):
         _script().main([*TINY[2:], "--scenario", "hunt_small", "--iterations", "3", "--out", str(run_dir),
-                        "--resume"])
+                        "--resume", "--trust-model-code"])
+
+
+def test_resume_without_trust_is_refused_naming_the_checkpoint(run_dir, capsys):
+    with pytest.raises(SystemExit):
+        _script().main([*TINY, "--iterations", "3", "--out", str(run_dir), "--resume"])
+    err = capsys.readouterr().err
+    assert f"--resume restores {run_dir / 'checkpoint'}" in err and "--trust-model-code" in err
+
+
+def test_the_readme_commands_run_as_written_from_another_directory(tmp_path):
+    """README's train, resume and benchmark lines (relative --out runs/...), from a temporary working directory:
+    Ray's save_to_path took the relative path for a URI ("URI has empty scheme") before."""
+    import os
+    import shlex
+    import subprocess
+    import sys
+
+    (tmp_path / "scripts").symlink_to(ROOT / "scripts", target_is_directory=True)
+    lines = [ln for ln in (ROOT / "README.md").read_text().splitlines()
+             if "scripts/train_rllib.py --scenario hunt_corners" in ln or "rllib:runs/rllib_hunt_corners" in ln]
+    assert len(lines) == 3
+    short = {0: [*TINY, "--iterations", "1"], 1: [*TINY, "--iterations", "2"],
+             2: ["--episodes", "1", "--max-cycles", "60", "--workers", "1", "--quiet", "--no-figures"]}
+    for k, line in enumerate(lines):
+        argv = shlex.split(line, comments=True)[1:]
+        r = subprocess.run([sys.executable, *argv, *short[k]], cwd=tmp_path, capture_output=True, text=True,
+                           timeout=900, env=os.environ | {"PYTHONWARNINGS": "ignore"})
+        assert r.returncode == 0, r.stderr[-3000:]
+    hist = json.loads((tmp_path / "runs" / "rllib_hunt_corners" / "progress.json").read_text())["history"]
+    assert [h["iteration"] for h in hist] == [1, 2]
+    res = json.loads((tmp_path / "results" / "results.json").read_text())
+    assert any(k.startswith("rllib:rllib_hunt_corners@") for k in res["policies"])
 
 
 def test_export_is_plain_torch_and_matches_the_module(run_dir):

@@ -190,7 +190,8 @@ def main(argv: list[str] | None = None, prog: str = "calibrate.py") -> dict:
     p.add_argument("--backend", default="local", choices=sorted(runner.BACKENDS),
                    help="where the episodes run: local processes (default) or Ray tasks")
     p.add_argument("--address", default=None, help="with --backend ray: an existing Ray cluster (default: local Ray)")
-    p.add_argument("--out", default="docs/results/calibration", help="output directory (study, trials.csv, json)")
+    p.add_argument("--out", default="docs/results/calibration", type=os.path.expanduser,
+                   help="output directory (study, trials.csv, json)")
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     a = p.parse_args(argv)
     for opt, v in (("--trials", a.trials), ("--episodes", a.episodes), ("--recheck", a.recheck)):

@@ -19,6 +19,7 @@ from __future__ import annotations
 
 import argparse
 import io
+import os
 
 import numpy as np
 
@@ -34,8 +35,8 @@ def parse(argv, prog: str = "render_episode.py"):
     p.add_argument("--policy", default="ipf", help="NAME or NAME:PATH")
     p.add_argument("--targets", default=None, help="NAME[:PATH]: a team policy drives the targets (default built-in)")
     p.add_argument("--seed", type=int, default=0)
-    p.add_argument("--out", required=True, help="output PNG")
-    p.add_argument("--gif", default=None, help="also write an animation to this GIF")
+    p.add_argument("--out", required=True, type=os.path.expanduser, help="output PNG")
+    p.add_argument("--gif", default=None, type=os.path.expanduser, help="also write an animation to this GIF")
     p.add_argument("--every", type=int, default=20, help="GIF: one frame every N control steps (default 20)")
     p.add_argument("--max-frames", type=int, default=120, help="GIF: at most this many frames (default 120)")
     p.add_argument("--size", type=int, default=320, help="GIF: frame side in pixels (default 320)")

@@ -181,7 +181,7 @@ def build_parser(prog: str = "benchmark.py") -> argparse.ArgumentParser:
     p.add_argument("--address", default=None,
                    help="--backend ray: the Ray cluster (auto, HOST:6379 or ray://HOST:10001); default: start a "
                         "local Ray instance for the run")
-    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--out", default="results", type=os.path.expanduser, help="output directory (default results/)")
     p.add_argument("--resume", action="store_true",
                    help="continue the identical run recorded in OUT/partial.jsonl (refused, naming every "
                         "difference, for another scenario, config, policy, model file or code version)")

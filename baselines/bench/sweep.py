@@ -233,7 +233,7 @@ def main(argv: list[str] | None = None, prog: str = "sweep.py") -> dict:
     p.add_argument("--seed", type=int, default=0)
     p.add_argument("--workers", type=int, default=None, help="worker processes (default: all cores)")
     p.add_argument("--backend", default="local", choices=sorted(runner.BACKENDS))
-    p.add_argument("--out", default="docs/results/sweeps")
+    p.add_argument("--out", default="docs/results/sweeps", type=os.path.expanduser)
     p.add_argument("--resume", action="store_true", help="skip the episodes already in OUT/<sweep>.jsonl")
     p.add_argument("--quiet", action="store_true")
     p.add_argument("--max-cycles", type=int, default=None, help="override the scenario's max_cycles")

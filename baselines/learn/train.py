@@ -18,6 +18,7 @@ SB3 and torch are imported only when training or evaluating.
 from __future__ import annotations
 
 import argparse
+import os
 
 __all__ = ["main"]
 
@@ -29,14 +30,15 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap = argparse.ArgumentParser(prog=prog, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--team", choices=["pursuers", "targets"])
-    ap.add_argument("--evaluate", metavar="MODEL", help="evaluate models/NAME instead of training")
+    ap.add_argument("--evaluate", metavar="MODEL", type=os.path.expanduser,
+                    help="evaluate models/NAME instead of training")
     ap.add_argument("--against", default="random,ipf,pf", help="with --evaluate: scripted policies to compare")
     ap.add_argument("--scenario", default="hunt_small",
                     choices=sorted(auv_hunt_env.SCENARIOS) + sorted(auv_hunt_env.TRAINING_SCENARIOS))
     ap.add_argument("--algo", choices=["ppo", "sac", "a2c"], default="ppo")
     ap.add_argument("--timesteps", type=int, default=1_000_000, help="total agent steps (slot steps)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", help="models/NAME (writes NAME.zip, NAME.json, NAME_curve.png)")
+    ap.add_argument("--out", type=os.path.expanduser, help="models/NAME (writes NAME.zip, NAME.json, NAME_curve.png)")
     ap.add_argument("--opponent", default=None, help="pursuer policy for --team targets (default ipf)")
     ap.add_argument("--n-envs", type=int, default=4, help="env copies (default 4)")
     ap.add_argument("--eval-every", type=int, default=50_000, help="timesteps between evaluations (0: only at end)")
