@@ -104,9 +104,11 @@ def test_a_features_extractor_that_does_not_fit_names_the_json(tmp_path):
 
 def _rllib_export(out: Path, hidden: int) -> Path:
     from baselines.bench.atomic import write_json
+    from baselines.identity import config_json
     from baselines.learn.rllib import policy as rllib
+    from baselines.learn.spaces import team_spaces
 
-    obs_space, act_space = rllib.team_spaces(CFG)
+    obs_space, act_space = team_spaces(CFG)
     layers = [{"type": "linear", "in": obs_space.shape[0], "out": hidden}, {"type": "tanh"},
               {"type": "linear", "in": hidden, "out": hidden}, {"type": "tanh"},
               {"type": "linear", "in": hidden, "out": 4}]
@@ -119,7 +121,7 @@ def _rllib_export(out: Path, hidden: int) -> Path:
         "format": rllib.FORMAT, "layers": layers,
         "output": {"distribution": "diag_gaussian", "action_dim": 2, "log_std": True},
         "observation_space": rllib.space_to_json(obs_space), "action_space": rllib.space_to_json(act_space),
-        "config": rllib.config_to_json(CFG)})
+        "config": config_json(CFG)})
     return out
 
 
