@@ -50,6 +50,13 @@ class PolicySpec:
     sha256: str | None = None  # of the model file (see `runid.model_label`)
     trust_model_code: bool = False  # load the full SB3 object (runs code from the file; see README)
     params: tuple[tuple[str, Any], ...] = ()
+    json_sha256: str | None = None  # of the model's json, hashed with the model (`runid.model_pin`)
+    pinned: bool = False  # the loader is handed both hashes and refuses other bytes
+
+    @property
+    def pin(self) -> dict | None:
+        """{"model": sha256, "json": sha256} the loader must find (None: not pinned)."""
+        return {"model": self.sha256, "json": self.json_sha256} if self.pinned else None
 
 
 def make_policy(spec: PolicySpec, config) -> Any:
@@ -59,6 +66,8 @@ def make_policy(spec: PolicySpec, config) -> Any:
     kwargs = dict(spec.params) if spec.path is None else {**dict(spec.params), "path": spec.path}
     if spec.trust_model_code:
         kwargs["trust_model_code"] = True
+    if spec.pin is not None:  # the bytes loaded are the bytes hashed when --policies was parsed
+        kwargs["pin"] = spec.pin
     return baselines.make(spec.name, config=config, **kwargs)
 
 
@@ -108,12 +117,19 @@ class BenchmarkSpec:
 
 
 def parse_literal(text: str) -> Any:
-    """A Python literal (lists become tuples, as HuntConfig's fields are), else the text itself."""
+    """A Python literal (lists become tuples, as HuntConfig's fields are), else the text itself; `ValueError` for
+    one nested too deeply to read."""
     try:
         v = ast.literal_eval(text)
     except (ValueError, SyntaxError):
         return text
+    except (RecursionError, MemoryError):  # thousands of nested brackets or signs: the parser gives up
+        raise ValueError(f"value {_short(text)} is nested too deeply to read ({len(text)} characters)") from None
     return _tuples(v)
+
+
+def _short(text: str, n: int = 40) -> str:
+    return repr(text if len(text) <= n else text[:n] + "...")
 
 
 def _tuples(v: Any) -> Any:
@@ -132,7 +148,10 @@ def parse_overrides(pairs: list[str] | None) -> dict[str, Any]:
             raise ValueError(f"--set: expected FIELD=VALUE, got {item!r}")
         if key not in fields:
             raise ValueError(f"--set: unknown HuntConfig field {key!r}; allowed: {', '.join(sorted(fields))}")
-        out[key] = parse_literal(raw.strip())
+        try:
+            out[key] = parse_literal(raw.strip())
+        except ValueError as e:
+            raise ValueError(f"--set {key}: {e}") from None
     return out
 
 
@@ -162,7 +181,7 @@ def build_parser(prog: str = "benchmark.py") -> argparse.ArgumentParser:
     p.add_argument("--address", default=None,
                    help="--backend ray: the Ray cluster (auto, HOST:6379 or ray://HOST:10001); default: start a "
                         "local Ray instance for the run")
-    p.add_argument("--out", default="results", help="output directory (default results/)")
+    p.add_argument("--out", default="results", type=os.path.expanduser, help="output directory (default results/)")
     p.add_argument("--resume", action="store_true",
                    help="continue the identical run recorded in OUT/partial.jsonl (refused, naming every "
                         "difference, for another scenario, config, policy, model file or code version)")
@@ -303,7 +322,13 @@ def _parse_entry(e: str) -> PolicySpec:
     if not name or "]" in head or (sep and not path.strip()):
         raise ValueError(bad)
     path = path.strip() or None
-    return PolicySpec(name, path, sha256=None if path is None else runid.model_sha256(path), params=params)
+    if path is None:
+        return PolicySpec(name, params=params)
+    pin = runid.model_pin(name, path)  # each file read and hashed once, here
+    if pin is None:
+        return PolicySpec(name, path, sha256=runid.model_sha256(path), params=params)
+    return PolicySpec(name, path, sha256=pin["model"], json_sha256=pin["json"], pinned=pin["model"] is not None,
+                      params=params)
 
 
 def _parse_params(entry: str, body: str) -> tuple[tuple[str, Any], ...]:
@@ -318,5 +343,8 @@ def _parse_params(entry: str, body: str) -> tuple[tuple[str, Any], ...]:
         if key in out:
             raise ValueError(f"--policies entry {entry!r}: parameter {key!r} given twice")
         raw = raw.strip()
-        out[key] = _BOOL_WORDS[raw.lower()] if raw.lower() in _BOOL_WORDS else parse_literal(raw)
+        try:
+            out[key] = _BOOL_WORDS[raw.lower()] if raw.lower() in _BOOL_WORDS else parse_literal(raw)
+        except ValueError as e:
+            raise ValueError(f"--policies entry {_short(entry)}: parameter {key}: {e}") from None
     return tuple(sorted(out.items()))

@@ -4,7 +4,7 @@
         --seed 0 --out models/ppo_pursuers_hunt_small
     .venv/bin/python scripts/train.py --team targets --scenario evade_small --opponent ipf --timesteps 500000 \\
         --out models/ppo_targets_evade_small
-    ... --resume --trust-model-code continue your own checkpoint models/NAME.zip up to --timesteps
+    ... --resume                   continue the checkpoint models/NAME.zip up to --timesteps (weights only)
     ... --set collision=penalty --set reward_approach=1.0   HuntConfig overrides (validated)
     .venv/bin/python scripts/train.py --evaluate models/NAME --against random,ipf,pf --eval-episodes 50
                                     evaluate a trained model and scripted policies on its scenario, same seeds
@@ -18,6 +18,7 @@ SB3 and torch are imported only when training or evaluating.
 from __future__ import annotations
 
 import argparse
+import os
 
 __all__ = ["main"]
 
@@ -29,24 +30,25 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap = argparse.ArgumentParser(prog=prog, description=__doc__,
                                  formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--team", choices=["pursuers", "targets"])
-    ap.add_argument("--evaluate", metavar="MODEL", help="evaluate models/NAME instead of training")
+    ap.add_argument("--evaluate", metavar="MODEL", type=os.path.expanduser,
+                    help="evaluate models/NAME instead of training")
     ap.add_argument("--against", default="random,ipf,pf", help="with --evaluate: scripted policies to compare")
     ap.add_argument("--scenario", default="hunt_small",
                     choices=sorted(auv_hunt_env.SCENARIOS) + sorted(auv_hunt_env.TRAINING_SCENARIOS))
     ap.add_argument("--algo", choices=["ppo", "sac", "a2c"], default="ppo")
     ap.add_argument("--timesteps", type=int, default=1_000_000, help="total agent steps (slot steps)")
     ap.add_argument("--seed", type=int, default=0)
-    ap.add_argument("--out", help="models/NAME (writes NAME.zip, NAME.json, NAME_curve.png)")
+    ap.add_argument("--out", type=os.path.expanduser, help="models/NAME (writes NAME.zip, NAME.json, NAME_curve.png)")
     ap.add_argument("--opponent", default=None, help="pursuer policy for --team targets (default ipf)")
     ap.add_argument("--n-envs", type=int, default=4, help="env copies (default 4)")
     ap.add_argument("--eval-every", type=int, default=50_000, help="timesteps between evaluations (0: only at end)")
     ap.add_argument("--eval-episodes", type=int, default=20)
     ap.add_argument("--resume", action="store_true",
                     help="continue the checkpoint models/NAME.zip of the same run (team, scenario, config, algo, "
-                         "seed, opponent; refused naming any difference); needs --trust-model-code")
+                         "seed, opponent; refused naming any difference) from its weights only")
     ap.add_argument("--trust-model-code", action="store_true",
-                    help="allow loading the full SB3 object of the checkpoint, which runs code stored in the file "
-                         "(only for your own files)")
+                    help="--resume loads the full SB3 object of the checkpoint, which runs code stored in the file "
+                         "(only for your own files; default: weights, optimizer state and counters only)")
     ap.add_argument("--save-every", type=int, default=10_000,
                     help="timesteps between checkpoints (atomic; default 10000; 0: only at evaluations)")
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="HuntConfig override (repeatable)")
