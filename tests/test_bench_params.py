@@ -188,3 +188,14 @@ def test_calibration_runs_on_a_named_backend(tmp_path):
     res = calibrate.main(["--trials", "1", "--episodes", "1", "--recheck", "1", "--recheck-episodes", "1",
                           "--workers", "1", "--backend", "local", "--quiet", "--out", str(tmp_path)])
     assert res["trials_done"] == 1
+
+
+def test_calibration_trials_play_their_own_weights():
+    """Each trial's weights reach the policy: strong degrees push more than the defaults on the same seed
+    (the spec once carried them in its `sha256` field, so every trial played the default IPF)."""
+    from baselines.bench.calibrate import evaluate
+
+    strong = {"w_dispersion": 0.9, "w_homodromous": 2.5, "w_district": 8.0, "dispersion_window": 30}
+    default, pushed = (evaluate("ipf", p, [100000], 1) for p in ({}, strong))
+    assert pushed["push_dispersion"] > 10 * default["push_dispersion"]
+    assert pushed != default

@@ -44,7 +44,7 @@ def evaluate(name: str, params: dict, seeds: list[int], workers: int, backend: A
     T_max), success rate, mean path and the mean degree pushes per exploring step."""
     cfg = auv_hunt_env.make_scenario(SCENARIO)
     t_max = cfg.max_cycles * cfg.dt
-    spec = PolicySpec(name, None, policy_label(name, params), tuple(sorted(params.items())))
+    spec = PolicySpec(name, label=policy_label(name, params), params=tuple(sorted(params.items())))
     recs: list[dict] = []
     runner.execute([(spec, s, False) for s in seeds], functools.partial(runner.init_worker, SCENARIO, {}), workers,
                    lambda res: recs.append(res["record"]), backend=backend)
