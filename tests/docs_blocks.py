@@ -7,6 +7,7 @@ its reason), `<!-- needs: MODULE -->` runs it only where MODULE imports (an opti
 
 from __future__ import annotations
 
+import importlib.util
 import re
 from dataclasses import dataclass
 from pathlib import Path
@@ -89,3 +90,16 @@ def anchors(path: Path, slug) -> set[str]:
         seen[base] = n + 1
         out.add(base if n == 0 else f"{base}{sep}{n}")
     return out
+
+
+def run_block(block: Block, capsys, module: str) -> None:
+    """Run one example as `module` (skipped when marked not-run, or when the module it needs is missing);
+    it must print what it shows."""
+    import pytest
+
+    if block.marker == "not-run":
+        pytest.skip(f"marked not-run: {block.reason}")
+    if block.marker == "needs" and importlib.util.find_spec(block.reason) is None:
+        pytest.skip(f"needs {block.reason}")
+    exec(compile(block.code, block.name, "exec"), {"__name__": module})
+    assert capsys.readouterr().out.strip(), "each example prints what it shows"

@@ -3,7 +3,6 @@ docs/*.md points to a file that exists (and to a heading that exists, where it n
 example hides behind another fence. The README's own examples: tests/test_readme.py. Opt-out markers:
 tests/docs_blocks.py."""
 
-import importlib.util
 
 import pytest
 from docs_blocks import (
@@ -18,6 +17,7 @@ from docs_blocks import (
     mkdocs_slug,
     other_python_fences,
     python_blocks,
+    run_block,
 )
 
 PAGES = doc_pages()
@@ -34,12 +34,7 @@ def test_docs_pages_exist():
 
 @pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.name)
 def test_docs_example_runs(block, capsys):
-    if block.marker == "not-run":
-        pytest.skip(f"marked not-run: {block.reason}")
-    if block.marker == "needs" and importlib.util.find_spec(block.reason) is None:
-        pytest.skip(f"needs {block.reason}")
-    exec(compile(block.code, block.name, "exec"), {"__name__": "__docs__"})
-    assert capsys.readouterr().out.strip(), "each example prints what it shows"
+    run_block(block, capsys, "__docs__")
 
 
 def test_opt_outs_are_few_and_give_a_reason():

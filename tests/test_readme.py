@@ -2,11 +2,10 @@
 
 The examples of docs/*.md and the links of both: tests/test_docs.py (markers and parsing: tests/docs_blocks.py)."""
 
-import importlib.util
 import re
 
 import pytest
-from docs_blocks import README, python_blocks
+from docs_blocks import README, python_blocks, run_block
 
 BLOCKS = python_blocks(README)
 MAX_LINES = 450  # issue 22: a user guide of at most about 450 lines; the rest lives in docs/
@@ -18,12 +17,7 @@ def test_readme_has_examples():
 
 @pytest.mark.parametrize("block", BLOCKS, ids=lambda b: b.name)
 def test_readme_example_runs(block, capsys):
-    if block.marker == "not-run":
-        pytest.skip(f"marked not-run: {block.reason}")
-    if block.marker == "needs" and importlib.util.find_spec(block.reason) is None:
-        pytest.skip(f"needs {block.reason}")
-    exec(compile(block.code, block.name, "exec"), {"__name__": "__readme__"})
-    assert capsys.readouterr().out.strip(), "each example prints what it shows"
+    run_block(block, capsys, "__readme__")
 
 
 def test_readme_test_command_is_the_ci_one():
