@@ -4,6 +4,7 @@
         --seed 0 --out models/ppo_pursuers_hunt_small
     .venv/bin/python scripts/train.py --team targets --scenario evade_small --opponent ipf --timesteps 500000 \\
         --out models/ppo_targets_evade_small
+    ... --team targets --opponent ipf,pf,pso   a pool: each episode's pursuers drawn from it (seeded)
     ... --resume                   continue the checkpoint models/NAME.zip up to --timesteps (weights only)
     ... --set collision=penalty --set reward_approach=1.0   HuntConfig overrides (validated)
     .venv/bin/python scripts/train.py --evaluate models/NAME --against random,ipf,pf --eval-episodes 50
@@ -39,7 +40,9 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--timesteps", type=int, default=1_000_000, help="total agent steps (slot steps)")
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--out", type=os.path.expanduser, help="models/NAME (writes NAME.zip, NAME.json, NAME_curve.png)")
-    ap.add_argument("--opponent", default=None, help="pursuer policy for --team targets (default ipf)")
+    ap.add_argument("--opponent", default=None,
+                    help="pursuer policy for --team targets (default ipf), or a comma list (a pool: each training "
+                         "episode's opponent drawn from it, seeded; e.g. ipf,pf,pso or ipf,ppo:models/NAME.zip)")
     ap.add_argument("--n-envs", type=int, default=4, help="env copies (default 4)")
     ap.add_argument("--eval-every", type=int, default=50_000, help="timesteps between evaluations (0: only at end)")
     ap.add_argument("--eval-episodes", type=int, default=20)

@@ -18,7 +18,8 @@ HUNT_KEYS = {"success": "success_rate", "hunting_time_s": "hunting_time_s", "cap
 
 class HuntStatsCallback(BaseCallback):
     """Collects `infos[i]["hunt_episode"]` (one per finished env-copy episode) and records the mean over the last
-    `window` episodes as rollout/success_rate, rollout/hunting_time_s, ... at the end of every rollout."""
+    `window` episodes as rollout/success_rate, rollout/hunting_time_s, ... at the end of every rollout; episodes
+    that name their opponent (a targets run) also give rollout/success_vs_OPPONENT (the pursuers' success)."""
 
     def __init__(self, window: int = 100, verbose: int = 0):
         super().__init__(verbose)
@@ -38,6 +39,9 @@ class HuntStatsCallback(BaseCallback):
             return
         for src, key in HUNT_KEYS.items():
             self.logger.record(f"rollout/{key}", float(np.mean([float(e[src]) for e in self.buffer])))
+        for opp in sorted({e["opponent"] for e in self.buffer if "opponent" in e}):  # a targets run's pool
+            won = [float(e["success"]) for e in self.buffer if e.get("opponent") == opp]
+            self.logger.record(f"rollout/success_vs_{opp}", float(np.mean(won)))
         self.logger.record("rollout/hunt_episodes", self.n_episodes)
 
 

@@ -16,6 +16,8 @@ import time
 from pathlib import Path
 from typing import Any
 
+import numpy as np
+
 import auv_hunt_env
 import baselines
 from baselines import identity
@@ -25,11 +27,12 @@ from baselines.bench.spec import parse_overrides
 from . import checkpoint
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, SaveCallback, TqdmCallback
 from .policy import ALGOS, LearnedPolicy, _algo_class, evaluate, model_paths
+from .pool import OpponentPool, opponent_pool
 from .resume import load as resume_model
 from .vec_env import TEAMS, make_vec_env
 
-__all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "pursuer_policy", "make_opponent", "train",
-           "plot_curve"]
+__all__ = ["TRAIN_SCENARIOS", "build_config", "parse_overrides", "pursuer_policy", "make_opponent", "evaluate_pool",
+           "train", "plot_curve"]
 
 TRAIN_SCENARIOS = auv_hunt_env.TRAINING_SCENARIOS  # the env's scenarios for learning from scratch
 
@@ -54,6 +57,18 @@ def make_opponent(name: str, cfg) -> tuple[Any, str]:
         return pursuer_policy(name, cfg), name
     except ValueError as e:
         raise ValueError(f"opponent: cannot make {name!r}: {e}") from None
+
+
+def evaluate_pool(cfg, policy: Any, pool: OpponentPool, episodes: int, seed: int) -> dict[str, Any]:
+    """`evaluate` of the targets `policy` against each pool entry (same seeds): the mean over the entries, and
+    `by_opponent` {label: that entry's evaluation} when the pool has more than one."""
+    res = {lab: evaluate(cfg, "targets", policy, episodes=episodes, seed=seed, opponent=opp)
+           for lab, opp in zip(pool.labels, pool.policies, strict=True)}
+    if len(res) == 1:
+        return next(iter(res.values()))
+    out: dict[str, Any] = {k: float(np.mean([r[k] for r in res.values()])) for k in next(iter(res.values()))}
+    out["episodes"] = episodes * len(res)
+    return out | {"by_opponent": res}
 
 
 def plot_curve(history: list[dict], path: Path, title: str) -> None:
@@ -107,8 +122,8 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
     prior = raw = None
     if resume and zip_path.exists():  # checked before anything is built or written
         prior, raw = checkpoint.check_resume(zip_path, json_path, args, identity.config_json(cfg))
-    opp, opp_name = make_opponent(opponent, cfg) if team == "targets" else (None, None)
-    venv = make_vec_env(cfg, team=team, n_envs=n_envs, seed=seed, opponent=opp, vec_cls=vec_cls)
+    pool = opponent_pool(opponent, cfg) if team == "targets" else None  # every entry checked before any env
+    venv = make_vec_env(cfg, team=team, n_envs=n_envs, seed=seed, opponent=pool, vec_cls=vec_cls)
     history: list[dict] = []
     wall_before = 0.0
     cls = _algo_class(algo)
@@ -143,7 +158,8 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
 
     def record(model_now) -> dict[str, Any]:
         return {"config": identity.config_json(cfg), "train": args, "timesteps_done": int(model_now.num_timesteps),
-                "wall_time_s": wall_before + time.perf_counter() - t0, "history": history}
+                "wall_time_s": wall_before + time.perf_counter() - t0, "history": history,
+                **({"opponent_pool": pool.describe()} if pool is not None else {})}
 
     def save(m) -> None:
         try:
@@ -154,7 +170,9 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
 
     def eval_fn(m) -> dict:
         pol = LearnedPolicy(m)
-        return evaluate(cfg, team, pol, episodes=eval_episodes, seed=10_000, opponent=opp)
+        if pool is not None:
+            return evaluate_pool(cfg, pol, pool, eval_episodes, 10_000)
+        return evaluate(cfg, team, pol, episodes=eval_episodes, seed=10_000)
 
     def on_eval(m, rec) -> None:
         history.append(rec)

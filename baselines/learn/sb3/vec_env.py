@@ -23,7 +23,6 @@ Agent death (a broken AUV, a caught target when targets learn):
 
 from __future__ import annotations
 
-import copy
 import multiprocessing as mp
 import time
 from collections.abc import Callable, Sequence
@@ -33,7 +32,8 @@ import numpy as np
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
 
 import auv_hunt_env
-import baselines
+
+from .pool import OpponentPool, PoolDraws, opponent_pool
 
 __all__ = ["HuntVecEnv", "make_vec_env", "TEAMS"]
 
@@ -43,8 +43,11 @@ TEAMS = ("pursuers", "targets")
 class _Copy:
     """One env copy and the bookkeeping of its team slots (runs in the main process or a worker)."""
 
-    def __init__(self, env_fn: Callable[[], Any], team: str, t_start: float):
-        self.env = env_fn()
+    def __init__(self, env_fn: Callable[..., Any], team: str, t_start: float):
+        make_draws = getattr(env_fn, "draws", None)  # an opponent pool (`_EnvFactory` of a targets VecEnv)
+        self.draws = make_draws() if make_draws is not None else None
+        self.env = env_fn() if self.draws is None else env_fn(self.draws.policies[0])
+        self.opponent: str | None = None
         self.team = team
         self.names = list(self.env.possible_agents)
         self.k = len(self.names)
@@ -60,6 +63,10 @@ class _Copy:
         return self.env.observation_space(self.names[0]), self.env.action_space(self.names[0])
 
     def reset(self, seed: int | None = None, options: dict | None = None) -> np.ndarray:
+        if self.draws is not None:  # this episode's opponent, drawn before the env's reset seeds it
+            i = self.draws.draw(seed)
+            self.env.unwrapped.pursuer_policy = self.draws.policies[i]
+            self.opponent = self.draws.labels[i]
         obs, _ = self.env.reset(seed=seed, options=options)
         self.alive[:] = True
         self.ret[:] = 0.0
@@ -91,6 +98,8 @@ class _Copy:
                 d["terminal_observation"] = obs[n]
                 d["TimeLimit.truncated"] = bool(trunc[n] and not term[n])
                 d["episode"] = {"r": float(self.ret[i]), "l": int(self.length[i]), "t": now}
+                if self.opponent is not None:
+                    d["episode"]["opponent"] = self.opponent
             infos[i] = d
         out = np.stack([obs[n] if self.alive[i] else self.zeros for i, n in enumerate(names)])
         if not env.agents:  # the copy's episode is over: close masked pseudo-episodes, reset
@@ -100,6 +109,8 @@ class _Copy:
                     infos[i] = {"masked": True, "terminal_observation": self.zeros.copy(),
                                 "TimeLimit.truncated": False}
             infos[0]["hunt_episode"] = dict(env.episode_stats())
+            if self.opponent is not None:
+                infos[0]["hunt_episode"]["opponent"] = self.opponent
             out = self.reset()
         return out, rewards, dones, infos
 
@@ -273,24 +284,17 @@ class HuntVecEnv(VecEnv):
         return [None] * self.num_envs
 
 
-def _resolve_opponent(opponent: Any, cfg) -> Any:
-    """A team policy object for the pursuers (a name is built with `baselines.make(name, config=cfg)`)."""
-    if isinstance(opponent, str):
-        return baselines.make(opponent, config=cfg)
-    if not all(callable(getattr(opponent, m, None)) for m in ("reset", "act")):
-        raise ValueError(f"opponent must be a team policy with reset(seed) and act(observations), got {opponent!r}")
-    return opponent
-
-
 class _EnvFactory:
-    """Picklable env constructor (one per copy; each copy gets its own deep copy of the opponent)."""
+    """Picklable env constructor (one per copy); `draws()`: the copy's own draws of the opponent pool."""
 
-    def __init__(self, cfg, opponent):
-        self.cfg, self.opponent = cfg, opponent
+    def __init__(self, cfg, pool: OpponentPool | None):
+        self.cfg, self.pool = cfg, pool
 
-    def __call__(self):
-        opp = copy.deepcopy(self.opponent) if self.opponent is not None else None
-        return auv_hunt_env.parallel_env(self.cfg, pursuer_policy=opp)
+    def draws(self) -> PoolDraws | None:
+        return PoolDraws(self.pool) if self.pool is not None else None
+
+    def __call__(self, opponent: Any = None):
+        return auv_hunt_env.parallel_env(self.cfg, pursuer_policy=opponent)
 
 
 _VEC_ALIASES = {None: False, "dummy": False, "subproc": True, DummyVecEnv: False, SubprocVecEnv: True}
@@ -300,8 +304,11 @@ def make_vec_env(scenario: Any = "comparison", team: str = "pursuers", n_envs: i
                  opponent: Any = None, vec_cls: Any = None, **overrides: Any) -> HuntVecEnv:
     """`n_envs` copies of `auv_hunt_env.parallel_env(scenario, **overrides)` as one SB3 VecEnv for `team`.
 
-    `team="targets"` needs `opponent` (a pursuer team policy, or a name for `baselines.make`). `seed` seeds the
-    first reset (copy c gets seed + c); SB3's `model = PPO(..., seed=s)` reseeds through `VecEnv.seed`.
+    `team="targets"` needs `opponent`: a pursuer team policy, a name for `baselines.make`, or a pool (a comma
+    list, a list of entries or (entry, weight) pairs, a {entry: weight} dict; see `pool.opponent_pool`), whose
+    draw per copy and reset is put in `infos[i]["episode"]["opponent"]` and `["hunt_episode"]["opponent"]`
+    (`venv.opponent_pool` holds the pool). `seed` seeds the first reset (copy c gets seed + c); SB3's
+    `model = PPO(..., seed=s)` reseeds through `VecEnv.seed`.
     `vec_cls`: None / "dummy" (in process) or "subproc" (one process per copy).
     """
     if team not in TEAMS:
@@ -323,11 +330,12 @@ def make_vec_env(scenario: Any = "comparison", team: str = "pursuers", n_envs: i
         if opponent is None:
             raise ValueError("opponent: team='targets' needs a pursuer team policy (e.g. opponent='ipf' or "
                              "baselines.make('pf')), got None")
-        opponent = _resolve_opponent(opponent, cfg)
+        opponent = opponent_pool(opponent, cfg)
     elif opponent is not None:
         raise ValueError("opponent: only used with team='targets' (the pursuers' targets use built-in behaviour)")
     venv = HuntVecEnv([_EnvFactory(cfg, opponent) for _ in range(n_envs)], team=team, subproc=subproc)
     venv.config = cfg
+    venv.opponent_pool = opponent
     if seed is not None:
         venv.seed(seed)
     return venv
