@@ -18,6 +18,7 @@ One module per job; imports go one way
   figures  the PNG figures (matplotlib; imported only when drawing)
   atomic   crash-safe file writes
   run      `run_benchmark`, `main`
+  crossplay  `--targets A,B,...`: one run per target policy, crossplay.json / crossplay.md
   sweep    scripts/sweep.py: one config field over a grid and seeds
   render   scripts/render_episode.py: one episode at its stages, a GIF
   demo     `auv-hunt demo`: the env's demo episode played by IPF

@@ -19,7 +19,7 @@ from typing import IO
 
 from . import atomic, log
 
-__all__ = ["LOCK", "TRACES", "RESULT_FILES", "WRITTEN", "claim", "check_held", "release", "os_error"]
+__all__ = ["LOCK", "TRACES", "RESULT_FILES", "WRITTEN", "claim", "check_fresh", "check_held", "release", "os_error"]
 
 LOCK = ".lock"
 TRACES = "traces"
@@ -93,13 +93,20 @@ def check_held(f: IO[str], out: Path) -> None:
                          "--resume)")
 
 
-def _fresh(out: Path, overwrite: bool) -> None:
+def check_fresh(out: Path, resume: bool, overwrite: bool) -> None:
+    """Without touching `out`: the `ValueError` `claim` would raise for a fresh run on a folder holding one."""
+    if resume or overwrite:
+        return
     held = [n for n in RESULT_FILES[:1] if (out / n).exists()]
     if log.has_episodes(out / log.PARTIAL):
         held.append(log.PARTIAL)
-    if held and not overwrite:
+    if held:
         raise ValueError(f"--out {out} already holds a run ({', '.join(held)}); pass --resume to continue it "
                          "or --overwrite to replace it")
+
+
+def _fresh(out: Path, overwrite: bool) -> None:
+    check_fresh(out, False, overwrite)
     if overwrite:
         for name in (*RESULT_FILES, log.PARTIAL):
             (out / name).unlink(missing_ok=True)

@@ -15,7 +15,7 @@ from typing import Any
 import auv_hunt_env
 from auv_hunt_env.extras import require_installed
 
-from . import ablation, atomic, log, outdir, report, runid, runner, traces
+from . import ablation, atomic, crossplay, log, outdir, report, runid, runner, traces
 from .spec import BenchmarkSpec, parse_args
 from .stats import batch_success, summarize, wilcoxon_table
 
@@ -109,8 +109,16 @@ def _run(spec: BenchmarkSpec, lock) -> dict:
 
 
 def main(argv: list[str] | None = None, prog: str = "benchmark.py") -> dict:
-    """Command-line entry point of scripts/benchmark.py and `auv-hunt benchmark`."""
+    """Command-line entry point of scripts/benchmark.py and `auv-hunt benchmark`: the results dict, or with
+    several `--targets` the cross-play table (`crossplay.run_crossplay`)."""
     spec = parse_args(argv, prog)
+    if spec.crossplay is not None:  # --targets A,B,...: one run per target policy, then the cross-play table
+        table = crossplay.run_crossplay(spec, run_benchmark)
+        if not spec.quiet:
+            print(crossplay.format_crossplay(table))
+            print(f"wrote {spec.out}/crossplay.json, crossplay.md and one run per target policy in "
+                  + ", ".join(f"{spec.out}/{r['folder']}/" for r in table["runs"].values()))
+        return table
     results = run_benchmark(spec)
     if not spec.quiet:
         print(report.format_table(results))

@@ -21,10 +21,13 @@ import baselines
 
 from . import runid
 
-__all__ = ["PolicySpec", "BenchmarkSpec", "ZeroPolicy", "STANDINS", "DEFAULT_POLICIES", "make_policy", "make_targets",
+__all__ = ["PolicySpec", "BenchmarkSpec", "ZeroPolicy", "STANDINS", "DEFAULT_POLICIES", "BUILTIN_TARGETS",
+           "make_policy", "make_targets",
            "parse_literal", "parse_overrides", "parse_policies", "policy_label", "build_parser", "parse_args"]
 
 DEFAULT_POLICIES = "ipf,pf,pf_greedy,pso"
+
+BUILTIN_TARGETS = "builtin"  # a `--targets` entry: the env's built-in escape
 
 STANDINS = ("zero",)  # test stand-ins `baselines.make` does not know
 
@@ -98,6 +101,7 @@ class BenchmarkSpec:
     address: str | None = None  # --backend ray: the cluster (None: a local Ray instance)
     ablation: bool = False
     targets: PolicySpec | None = None  # drives the targets (env learners="all") instead of the built-in escape
+    crossplay: list[PolicySpec | None] | None = None  # `--targets A,B,...`: one run each (None: built-in escape)
 
     @property
     def n_total(self) -> int:
@@ -194,9 +198,11 @@ def build_parser(prog: str = "benchmark.py") -> argparse.ArgumentParser:
     p.add_argument("--set", action="append", default=[], metavar="FIELD=VALUE",
                    help="override any HuntConfig field (Python literal), repeatable")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
-    p.add_argument("--targets", default=None, metavar="NAME[:PATH]",
+    p.add_argument("--targets", default=None, metavar="NAME[:PATH][,...]",
                    help="a team policy (e.g. ppo:models/ppo_targets_comparison.zip) drives the targets instead of "
-                        "the built-in escape")
+                        f"the built-in escape ({BUILTIN_TARGETS!r} names that escape); a comma list runs the "
+                        "benchmark once per entry in OUT/targets-LABEL/ over the same seeds and writes "
+                        "OUT/crossplay.json and crossplay.md (p against the first entry)")
     return p
 
 
@@ -248,24 +254,43 @@ def parse_args(argv: list[str] | None = None, prog: str = "benchmark.py") -> Ben
             raise ValueError(f"--policies: cannot build policy {s.label!r}: {e}") from None
         if getattr(pol, "team", "pursuers") != "pursuers":
             raise ValueError(f"--policies: {s.label!r} acts for the {pol.team}; the benchmark needs a pursuer team")
-    targets = None
-    if a.targets is not None:
-        if "learners" in overrides:
-            raise ValueError("--targets: sets learners='all'; do not --set learners")
-        found = parse_policies(a.targets)
-        if len(found) != 1:
-            raise ValueError(f"--targets must name one policy, got {a.targets!r}")
-        targets = dataclasses.replace(found[0], trust_model_code=a.trust_model_code)
-        try:
-            make_targets(targets, cfg)
-        except Exception as e:  # noqa: BLE001 - any failure to build is a bad --targets entry
-            raise ValueError(f"--targets: cannot build target policy {targets.label!r}: {e}") from None
+    crossplay = None if a.targets is None else _parse_targets(a.targets, a.trust_model_code, cfg, overrides)
+    targets = crossplay[0] if crossplay is not None and len(crossplay) == 1 else None
+    if crossplay is not None and len(crossplay) == 1:
+        crossplay = None
     return BenchmarkSpec(
         scenario=a.scenario, policies=specs, episodes=a.episodes, batches=a.batches, seed=a.seed,
         workers=workers, out=Path(a.out), resume=a.resume, quiet=a.quiet, overrides=overrides,
         figures=not a.no_figures, overwrite=a.overwrite, backend=a.backend, address=a.address, ablation=a.ablation,
-        targets=targets,
+        targets=targets, crossplay=crossplay,
     )
+
+
+def _parse_targets(text: str, trust: bool, cfg, overrides: dict) -> list[PolicySpec | None]:
+    """`--targets`: its entries (None for `builtin`), each built once (refused, naming it, before any work)."""
+    entries = [e.strip() for e in _split_top(text)]
+    if not all(entries):
+        raise ValueError(f"--targets: empty entry in {text!r}; entries are {BUILTIN_TARGETS!r}, NAME or NAME:PATH")
+    out: list[PolicySpec | None] = []
+    for e in entries:
+        if e == BUILTIN_TARGETS:
+            out.append(None)
+            continue
+        if "learners" in overrides:
+            raise ValueError("--targets: sets learners='all'; do not --set learners")
+        found = parse_policies(e)
+        if len(found) != 1:
+            raise ValueError(f"--targets entry {e!r} must name one policy")
+        t = dataclasses.replace(found[0], trust_model_code=trust)
+        try:
+            make_targets(t, cfg)
+        except Exception as err:  # noqa: BLE001 - any failure to build is a bad --targets entry
+            raise ValueError(f"--targets: cannot build target policy {t.label!r}: {err}") from None
+        out.append(t)
+    labels = [BUILTIN_TARGETS if t is None else t.label for t in out]
+    if len(set(labels)) != len(labels):
+        raise ValueError(f"--targets has duplicate entries: {labels}")
+    return out
 
 
 def parse_policies(text: str) -> list[PolicySpec]:
