@@ -118,9 +118,11 @@ def test_bad_pool_entry_is_refused_before_any_env(monkeypatch, pool, named):
         make_vec_env(SCEN, team="targets", n_envs=2, seed=0, opponent=pool)
 
 
-def test_episode_info_names_its_opponent():
-    """Each finished episode names the opponent drawn for it (slot "episode" and the copy's "hunt_episode")."""
-    venv = make_vec_env(SCEN, team="targets", n_envs=2, seed=3, opponent=POOL, max_cycles=15)
+@pytest.mark.parametrize("vec_cls", [None, "subproc"])
+def test_episode_info_names_its_opponent(vec_cls):
+    """Each finished episode names the opponent drawn for it (slot "episode" and the copy's "hunt_episode"), the
+    same draws in worker processes."""
+    venv = make_vec_env(SCEN, team="targets", n_envs=2, seed=3, opponent=POOL, max_cycles=15, vec_cls=vec_cls)
     cfg = venv.config
     want = []
     for c in range(2):
@@ -157,3 +159,18 @@ def test_train_cli_with_a_pool_records_it(tmp_path):
     with pytest.raises(SystemExit):
         main(["--team", "targets", "--scenario", SCEN, "--opponent", "ipf,nope", "--out", str(tmp_path / "x")])
     assert not (tmp_path / "x.json").exists()
+
+
+def test_learned_pursuer_model_is_a_pool_entry():
+    """NAME:PATH entries (as --policies) load a learned pursuer team; a targets model is refused, named."""
+    pool = "ipf,ppo:models/ppo_pursuers_hunt_corners.zip"
+    venv = make_vec_env("hunt_corners", team="targets", n_envs=1, seed=0, opponent=pool, max_cycles=10)
+    seen = set()
+    venv.reset()
+    for _ in range(60):
+        seen |= {i["hunt_episode"]["opponent"] for i in venv.step(np.zeros((venv.num_envs, 2), np.float32))[3]
+                 if "hunt_episode" in i}
+    venv.close()
+    assert seen == set(venv.opponent_pool.labels) and venv.opponent_pool.labels[1].startswith("ppo:ppo_pursuers")
+    with pytest.raises(ValueError, match=r"^opponent: pool entry 'ppo:ppo_targets_comparison@\w+' acts for the target"):
+        make_vec_env("comparison", team="targets", n_envs=1, opponent="ipf,ppo:models/ppo_targets_comparison.zip")

@@ -91,6 +91,8 @@ class EvalCheckpointCallback(BaseCallback):
         for k, v in res.items():
             if isinstance(v, (int, float)):
                 self.logger.record(f"eval/{k}", v)
+        for opp, r in res.get("by_opponent", {}).items():  # a targets run against a pool
+            self.logger.record(f"eval/success_vs_{opp}", r["success_rate"])
         if self.verbose:
             from tqdm.auto import tqdm
 
