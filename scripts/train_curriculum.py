@@ -118,6 +118,10 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--advance-at", type=float, default=0.7)
     ap.add_argument("--eval-every", type=int, default=50_000)
     ap.add_argument("--eval-episodes", type=int, default=10)
+    ap.add_argument("--gamma", type=float, default=None, help="PPO's discount (default from the longest stage: "
+                    "1 - 4 / max_cycles, 0.999 for cur5_comparison's 4000 steps; also the stages' shaping_gamma)")
+    ap.add_argument("--gae-lambda", type=float, default=None,
+                    help="default 1 - 20 / max_cycles of the longest stage within [0.95, 0.98]")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--resume", action="store_true", help="(the default behaviour: finished phases are skipped; "
@@ -129,6 +133,12 @@ def main(argv: list[str] | None = None) -> int:
     a = ap.parse_args(argv)
     if a.demo_stride < 1:
         ap.error(f"--demo-stride must be an integer >= 1, got {a.demo_stride}")
+    from baselines.learn.defaults import validate_hyper
+
+    try:
+        validate_hyper(dict(gamma=a.gamma, gae_lambda=a.gae_lambda), "ppo")
+    except ValueError as e:
+        ap.error(str(e))
 
     import numpy as np
     import torch
@@ -271,6 +281,7 @@ def main(argv: list[str] | None = None) -> int:
                                seed=a.seed, recurrent=a.recurrent, init_policy=policy, features=a.features,
                                resume=zip_path.exists(), progress=not a.no_progress,
                                trust_model_code=a.trust_model_code,
+                               hyper=dict(gamma=a.gamma, gae_lambda=a.gae_lambda),
                                extra={"command": "python scripts/train_curriculum.py " + " ".join(sys.argv[1:]),
                                       "imitation": not a.no_imitation})
     except ValueError as e:  # e.g. --resume of another run's checkpoint: one line, nothing written

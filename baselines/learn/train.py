@@ -9,6 +9,10 @@
     .venv/bin/python scripts/train.py --evaluate models/NAME --against random,ipf,pf --eval-episodes 50
                                     evaluate a trained model and scripted policies on its scenario, same seeds
 
+Defaults (baselines/learn/defaults.py, recorded in NAME.json's train.defaults): pursuers on a paper scenario
+get reward_crash_remaining=1 (a crash never scores better than surviving; --set reward_crash_remaining=0 warns);
+gamma 1 - 4 / max_cycles (0.999 for 4000 steps), gae_lambda 1 - 20 / max_cycles in [0.95, 0.98], whole minibatches.
+
 Scenarios: any auv_hunt_env scenario: the paper's (SCENARIOS) or one for learning from scratch
 (TRAINING_SCENARIOS: hunt_small, hunt_corners, hunt_small4, evade_small; see models/README.md).
 Writes models/NAME.zip, NAME.json, NAME_curve.png. `main(argv)` is scripts/train.py and `auv-hunt train`;
@@ -52,6 +56,13 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--save-every", type=int, default=10_000,
                     help="timesteps between checkpoints (atomic; default 10000; 0: only at evaluations)")
     ap.add_argument("--set", action="append", metavar="KEY=VALUE", help="HuntConfig override (repeatable)")
+    ap.add_argument("--gamma", type=float, default=None,
+                    help="discount (default 1 - 4 / max_cycles, at least 0.99: 0.999 on the paper's scenarios)")
+    ap.add_argument("--gae-lambda", type=float, default=None,
+                    help="GAE lambda of ppo/a2c (default 1 - 20 / max_cycles within [0.95, 0.98])")
+    ap.add_argument("--n-steps", type=int, default=None,
+                    help="rollout steps per slot (default: about 4096 samples, a multiple of --batch-size)")
+    ap.add_argument("--batch-size", type=int, default=None, help="minibatch size (default ppo 512, sac 256)")
     ap.add_argument("--vec-cls", choices=["dummy", "subproc"], default=None)
     ap.add_argument("--no-progress", action="store_true")
     ap.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (1 prints the logger tables)")
@@ -67,7 +78,8 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
         rec = train(a.team, a.scenario, a.algo, a.timesteps, a.seed, a.out, opponent=a.opponent, n_envs=a.n_envs,
                     eval_every=a.eval_every, eval_episodes=a.eval_episodes, resume=a.resume, overrides=overrides,
                     vec_cls=a.vec_cls, progress=not a.no_progress, verbose=a.verbose, save_every=a.save_every,
-                    trust_model_code=a.trust_model_code)
+                    trust_model_code=a.trust_model_code,
+                    hyper=dict(gamma=a.gamma, gae_lambda=a.gae_lambda, n_steps=a.n_steps, batch_size=a.batch_size))
     except ValueError as e:
         ap.error(str(e))
     last = rec["history"][-1]

@@ -25,6 +25,7 @@ from typing import Any
 import auv_hunt_env
 
 from ... import identity
+from .. import defaults
 from . import resume as resuming
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, TqdmCallback
 from .checkpoint import check_resume, save_checkpoint
@@ -61,13 +62,19 @@ def plot_curriculum(history: list[dict], path: Path, title: str) -> None:
                          legend_fontsize=7)
 
 
-def _ppo_kwargs(n_slots: int, fine_tune: bool) -> dict[str, Any]:
-    n_steps = max(64, 4096 // n_slots)
-    kw = dict(n_steps=n_steps, batch_size=512, n_epochs=5 if fine_tune else 10, gamma=0.99, gae_lambda=0.95,
-              ent_coef=0.0, learning_rate=1e-4 if fine_tune else 3e-4, clip_range=0.1 if fine_tune else 0.2)
+def _ppo_kwargs(n_slots: int, fine_tune: bool, max_cycles: int, hyper: dict[str, Any] | None = None
+                ) -> dict[str, Any]:
+    """PPO's settings: gamma and gae_lambda from the longest stage's `max_cycles`, whole minibatches
+    (`learn.defaults`), the fine-tuning ones for cloned weights; the user's `hyper` over them."""
+    hyper = dict(hyper or {})
+    gamma, lam = defaults.discount(max_cycles)
+    batch = hyper.get("batch_size", 512)
+    kw = dict(n_steps=defaults.ppo_n_steps(n_slots, batch), batch_size=batch, n_epochs=5 if fine_tune else 10,
+              gamma=gamma, gae_lambda=lam, ent_coef=0.0, learning_rate=1e-4 if fine_tune else 3e-4,
+              clip_range=0.1 if fine_tune else 0.2)
     if fine_tune:
         kw["target_kl"] = 0.03
-    return kw
+    return kw | hyper
 
 
 def extractor_kwargs(stages: tuple[str, ...]) -> dict[str, Any]:
@@ -86,10 +93,14 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                      eval_episodes: int = 10, seed: int = 0, slots: int = 24, recurrent: bool = False,
                      init_policy: Any = None, resume: bool = False, progress: bool = True,
                      net_arch: tuple[int, ...] = (256, 256), lstm: int = 64, features: bool = False,
-                     extra: dict | None = None, trust_model_code: bool = False) -> dict[str, Any]:
+                     extra: dict | None = None, trust_model_code: bool = False,
+                     hyper: dict[str, Any] | None = None) -> dict[str, Any]:
     """Train one model through `stages` (see the module docstring); `init_policy`: an SB3 policy (e.g. cloned
     from IPF by `imitation.bc_train`) whose weights start a fresh run; `features`: the `features.HuntFeatures`
-    extractor (the stages must share the area, which its metric features assume). Returns the json record."""
+    extractor (the stages must share the area, which its metric features assume). Returns the json record.
+    One gamma for all stages, from the longest episode (`learn.defaults.discount`; the json's `train.hyperparameters`),
+    also the `shaping_gamma` of stages with `reward_encircle`; a paper scenario among `stages` gets
+    `reward_crash_remaining=1` as in `training.train`. `hyper` (gamma, gae_lambda, n_steps, batch_size) wins."""
     import torch
 
     torch.set_num_threads(1)
@@ -101,6 +112,15 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
                 algo="recurrent_ppo" if recurrent else "ppo", net_arch=list(net_arch), init=init_policy is not None,
                 features=features)
     extractor = extractor_kwargs(stages) if features else {}
+    hyper = defaults.validate_hyper(hyper, "ppo")
+    longest = max(auv_hunt_env.make_scenario(n).max_cycles for n in stages)
+
+    def algo_kw(n_slots: int) -> dict[str, Any]:
+        return _ppo_kwargs(n_slots, init_policy is not None, longest, hyper)
+
+    n_auvs0 = auv_hunt_env.make_scenario(stages[0]).n_auvs
+    args["hyperparameters"] = algo_kw(max(1, slots // n_auvs0) * n_auvs0)
+    gamma = args["hyperparameters"]["gamma"]
     state: dict[str, Any] = {"stage": 0, "stage_start": 0, "history": [], "wall_time_s": 0.0}
     model = raw = None
     if resume and zip_path.exists():  # another run's checkpoint, or a zip its json does not describe: refused
@@ -112,7 +132,10 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
     def cfg_of(k: int):
         name = stages[k]
         cfg = auv_hunt_env.make_scenario(name, learners="pursuers")
-        return cfg
+        over = defaults.crash_overrides(name, "pursuers", cfg, None)
+        if cfg.reward_encircle != 0:  # potential-based shaping with the learner's discount
+            over["shaping_gamma"] = gamma
+        return cfg.replace(**over)
 
     def venv_of(k: int):
         cfg = cfg_of(k)
@@ -129,7 +152,7 @@ def train_curriculum(out: str, stages: tuple[str, ...] = auv_hunt_env.CURRICULUM
         return cls("MlpLstmPolicy" if recurrent else "MlpPolicy", venv, seed=seed, device="cpu", verbose=0,
                    policy_kwargs=dict(net_arch=dict(pi=list(net_arch), vf=list(net_arch)),
                                       **(recurrent_kwargs(lstm) if recurrent else {}), **extractor),
-                   **_ppo_kwargs(venv.num_envs, init_policy is not None))
+                   **algo_kw(venv.num_envs))
 
     while True:
         k = state["stage"]

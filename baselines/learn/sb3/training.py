@@ -22,6 +22,7 @@ from baselines import identity
 from baselines.bench.atomic import remedy
 from baselines.bench.spec import parse_overrides
 
+from .. import defaults
 from . import checkpoint
 from .callbacks import EvalCheckpointCallback, HuntStatsCallback, SaveCallback, TqdmCallback
 from .policy import ALGOS, LearnedPolicy, _algo_class, evaluate, model_paths
@@ -63,25 +64,38 @@ def plot_curve(history: list[dict], path: Path, title: str) -> None:
                          path, title, "timesteps (agent steps)", "eval success rate (pursuers)")
 
 
-def _algo_kwargs(algo: str, n_slots: int) -> dict[str, Any]:
+def _algo_kwargs(algo: str, n_slots: int, max_cycles: int, hyper: dict[str, Any] | None = None) -> dict[str, Any]:
+    """The algorithm's settings for `n_slots` slots and `max_cycles`-step episodes (`learn.defaults`: gamma and
+    gae_lambda from the horizon, whole PPO minibatches), the user's `hyper` (validated) over them."""
+    hyper = dict(hyper or {})
+    gamma, lam = defaults.discount(max_cycles)
     if algo == "ppo":
-        n_steps = max(64, 4096 // n_slots)
-        return dict(n_steps=n_steps, batch_size=512, n_epochs=10, gamma=0.99, gae_lambda=0.95, ent_coef=0.0)
-    if algo == "a2c":
-        return dict(n_steps=16, gamma=0.99)
-    return dict(buffer_size=200_000, learning_starts=2000, batch_size=256, train_freq=4, gradient_steps=1)
+        batch = hyper.get("batch_size", 512)
+        kw = dict(n_steps=defaults.ppo_n_steps(n_slots, batch), batch_size=batch, n_epochs=10, gamma=gamma,
+                  gae_lambda=lam, ent_coef=0.0)
+    elif algo == "a2c":
+        kw = dict(n_steps=16, gamma=gamma, gae_lambda=lam)
+    else:
+        kw = dict(buffer_size=200_000, learning_starts=2000, batch_size=256, train_freq=4, gradient_steps=1,
+                  gamma=gamma)
+    return kw | hyper
 
 
 def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: str, opponent: str | None = None,
           n_envs: int = 4, eval_every: int = 50_000, eval_episodes: int = 20, resume: bool = False,
           overrides: dict[str, Any] | None = None, vec_cls: str | None = None, progress: bool = True,
-          verbose: int = 0, save_every: int = 10_000, trust_model_code: bool = False) -> dict[str, Any]:
+          verbose: int = 0, save_every: int = 10_000, trust_model_code: bool = False,
+          hyper: dict[str, Any] | None = None) -> dict[str, Any]:
     """Train `algo` for `team` until `timesteps` total; returns the final json record (see module docstring).
 
     A checkpoint (zip + json, atomic) is written every `save_every` timesteps and at every evaluation.
     `resume` continues models/NAME.zip after `checkpoint.check_resume` (same team, scenario, config, algo,
     seed, opponent; intact files), from its weights, optimizer state and counters only (`resume.load`);
-    `trust_model_code=True` loads the full SB3 object instead, which runs code stored in the file."""
+    `trust_model_code=True` loads the full SB3 object instead, which runs code stored in the file.
+    Defaults (`learn.defaults`, recorded in the json's `train.defaults`): pursuers on a paper scenario ending
+    episodes on contact get `reward_crash_remaining=1` (added to `overrides`); gamma, gae_lambda and n_steps fit
+    the episode and the slots. `overrides` and `hyper` (gamma, gae_lambda, n_steps, batch_size) win; keeping the
+    crash-early trap on a paper scenario warns."""
     import torch
 
     torch.set_num_threads(1)
@@ -99,7 +113,13 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
         raise ValueError("opponent: only for --team targets")
     zip_path, json_path = model_paths(out)
     curve_path = zip_path.with_name(zip_path.stem + "_curve.png")
+    hyper = defaults.validate_hyper(hyper, algo)
     cfg = build_config(scenario, team, overrides)
+    chosen = defaults.crash_overrides(scenario, team, cfg, overrides)
+    if chosen:
+        overrides = (overrides or {}) | chosen
+        cfg = build_config(scenario, team, overrides)
+    defaults.warn_crash_trap(cfg, team, scenario)
     args = dict(team=team, scenario=scenario, algo=algo, timesteps=timesteps, seed=seed, opponent=opponent,
                 n_envs=n_envs, eval_every=eval_every, eval_episodes=eval_episodes, overrides=overrides or {},
                 vec_cls=vec_cls, save_every=save_every)
@@ -109,6 +129,9 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
         prior, raw = checkpoint.check_resume(zip_path, json_path, args, identity.config_json(cfg))
     opp, opp_name = make_opponent(opponent, cfg) if team == "targets" else (None, None)
     venv = make_vec_env(cfg, team=team, n_envs=n_envs, seed=seed, opponent=opp, vec_cls=vec_cls)
+    algo_kw = _algo_kwargs(algo, venv.num_envs, cfg.max_cycles, hyper)
+    chosen |= {k: v for k, v in algo_kw.items() if k in defaults.HYPER_FLAGS and k not in hyper}
+    args |= dict(hyperparameters=algo_kw, defaults=chosen)
     history: list[dict] = []
     wall_before = 0.0
     cls = _algo_class(algo)
@@ -122,7 +145,7 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
 
     def fresh():
         return cls("MlpPolicy", venv, seed=seed, device="cpu", verbose=verbose, tensorboard_log=tb,
-                   **_algo_kwargs(algo, venv.num_envs))
+                   **algo_kw)
 
     if prior is not None:
         history = prior.get("history", [])
