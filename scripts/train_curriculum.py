@@ -122,6 +122,9 @@ def main(argv: list[str] | None = None) -> int:
                     "1 - 4 / max_cycles, 0.999 for cur5_comparison's 4000 steps; also the stages' shaping_gamma)")
     ap.add_argument("--gae-lambda", type=float, default=None,
                     help="default 1 - 20 / max_cycles of the longest stage within [0.95, 0.98]")
+    ap.add_argument("--n-steps", type=int, default=None,
+                    help="PPO rollout steps per slot (default: about 4096 samples, a multiple of --batch-size)")
+    ap.add_argument("--batch-size", type=int, default=None, help="PPO minibatch size (default 512)")
     ap.add_argument("--workers", type=int, default=2)
     ap.add_argument("--seed", type=int, default=0)
     ap.add_argument("--resume", action="store_true", help="(the default behaviour: finished phases are skipped; "
@@ -136,7 +139,8 @@ def main(argv: list[str] | None = None) -> int:
     from baselines.learn.defaults import validate_hyper
 
     try:
-        validate_hyper(dict(gamma=a.gamma, gae_lambda=a.gae_lambda), "ppo")
+        hyper = validate_hyper(dict(gamma=a.gamma, gae_lambda=a.gae_lambda, n_steps=a.n_steps,
+                                    batch_size=a.batch_size), "ppo")
     except ValueError as e:
         ap.error(str(e))
 
@@ -281,7 +285,7 @@ def main(argv: list[str] | None = None) -> int:
                                seed=a.seed, recurrent=a.recurrent, init_policy=policy, features=a.features,
                                resume=zip_path.exists(), progress=not a.no_progress,
                                trust_model_code=a.trust_model_code,
-                               hyper=dict(gamma=a.gamma, gae_lambda=a.gae_lambda),
+                               hyper=hyper,
                                extra={"command": "python scripts/train_curriculum.py " + " ".join(sys.argv[1:]),
                                       "imitation": not a.no_imitation})
     except ValueError as e:  # e.g. --resume of another run's checkpoint: one line, nothing written

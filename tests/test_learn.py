@@ -411,7 +411,9 @@ def test_train_curriculum_refuses_bad_options_before_any_work(tmp_path, capsys):
     out = str(tmp_path / "m")
     for argv, msg in ((["--demo-stride", "0"], "--demo-stride must be an integer >= 1, got 0"),
                       (["--features"], "--features: stages: the feature extractor needs one area size, got "
-                                       "[50.0, 70.0, 90.0, 120.0] m")):
+                                       "[50.0, 70.0, 90.0, 120.0] m"),
+                      (["--gamma", "1.2"], "--gamma must be a number in (0, 1], got 1.2"),  # issue 25's flags
+                      (["--n-steps", "0"], "--n-steps must be an integer >= 1, got 0")):
         with pytest.raises(SystemExit):
             mod.main(["--out", out, *argv])
         assert msg in capsys.readouterr().err

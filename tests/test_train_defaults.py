@@ -127,7 +127,11 @@ def test_ppo_on_comparison_builds_without_a_minibatch_warning():
 def test_user_hyperparameters_win_and_are_checked():
     kw = _algo_kwargs("ppo", 24, 4000, {"gamma": 0.95, "batch_size": 256})
     assert kw["gamma"] == 0.95 and kw["batch_size"] == 256 and (kw["n_steps"] * 24) % 256 == 0
-    assert _algo_kwargs("sac", 24, 4000)["gamma"] == 0.999 and "gae_lambda" not in _algo_kwargs("sac", 24, 4000)
+    for algo in ("sac", "a2c"):  # gamma only: their other settings stay SB3's / as before
+        assert _algo_kwargs(algo, 24, 4000)["gamma"] == 0.999 and "gae_lambda" not in _algo_kwargs(algo, 24, 4000)
+    assert _algo_kwargs("a2c", 16, 400) == {"n_steps": 16, "gamma": 0.99}  # the training scenarios: as before
+    assert _algo_kwargs("ppo", 16, 400) == dict(n_steps=256, batch_size=512, n_epochs=10, gamma=0.99,
+                                                gae_lambda=0.95, ent_coef=0.0)
     for hyper, algo, msg in (({"gamma": 1.5}, "ppo", r"--gamma must be a number in \(0, 1\], got 1.5"),
                              ({"n_steps": 0}, "ppo", "--n-steps must be an integer >= 1, got 0"),
                              ({"gae_lambda": 0.9}, "sac", "--gae-lambda: not a setting of sac"),

@@ -59,7 +59,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--gamma", type=float, default=None,
                     help="discount (default 1 - 4 / max_cycles, at least 0.99: 0.999 on the paper's scenarios)")
     ap.add_argument("--gae-lambda", type=float, default=None,
-                    help="GAE lambda of ppo/a2c (default 1 - 20 / max_cycles within [0.95, 0.98])")
+                    help="GAE lambda (ppo: default 1 - 20 / max_cycles within [0.95, 0.98]; a2c: SB3's 1.0)")
     ap.add_argument("--n-steps", type=int, default=None,
                     help="rollout steps per slot (default: about 4096 samples, a multiple of --batch-size)")
     ap.add_argument("--batch-size", type=int, default=None, help="minibatch size (default ppo 512, sac 256)")

@@ -74,7 +74,7 @@ def _algo_kwargs(algo: str, n_slots: int, max_cycles: int, hyper: dict[str, Any]
         kw = dict(n_steps=defaults.ppo_n_steps(n_slots, batch), batch_size=batch, n_epochs=10, gamma=gamma,
                   gae_lambda=lam, ent_coef=0.0)
     elif algo == "a2c":
-        kw = dict(n_steps=16, gamma=gamma, gae_lambda=lam)
+        kw = dict(n_steps=16, gamma=gamma)  # gae_lambda: SB3's 1.0 for A2C unless --gae-lambda
     else:
         kw = dict(buffer_size=200_000, learning_starts=2000, batch_size=256, train_freq=4, gradient_steps=1,
                   gamma=gamma)
