@@ -157,6 +157,11 @@ def test_train_records_the_defaults_and_the_flags_win(tmp_path):
                     hyper={"n_steps": 8, "batch_size": 48, "gamma": 0.9}, **common)
     assert rec["config"]["reward_crash_remaining"] == 0.0 and rec["train"]["hyperparameters"]["gamma"] == 0.9
     assert rec["train"]["defaults"] == {"gae_lambda": 0.95}
+    # a run made without the term (as every one before issue 25) resumes only with it set back to 0
+    with pytest.raises(ValueError, match=r"differences \(checkpoint -> this run\): config.reward_crash_remaining: "
+                                         r"0.0 -> 1.0"):
+        train("pursuers", "comparison", "ppo", 96, 0, str(tmp_path / "b"), overrides=dict(small), resume=True,
+              hyper={"n_steps": 8, "batch_size": 48}, **common)
 
 
 def test_cli_passes_the_flags(tmp_path, capsys):

@@ -88,10 +88,10 @@ def warn_crash_trap(cfg: Any, team: str, scenario: str) -> bool:
             or cfg.reward_crash_remaining >= CRASH_REMAINING:
         return False
     warnings.warn(
-        f"reward_crash_remaining={cfg.reward_crash_remaining} with collision='fail' on {scenario!r}: a teammate of "
-        f"a crash at step k is charged only {cfg.reward_crash_remaining} x of the {cfg.max_cycles} - k steps' time "
-        f"cost it skips, so ending the episode early scores better than surviving without a capture (the "
-        f"crash-early trap, docs/learned_agents.md); the default is reward_crash_remaining={CRASH_REMAINING}",
+        f"reward_crash_remaining={cfg.reward_crash_remaining} with collision='fail' on {scenario!r} keeps the "
+        f"crash-early trap: a collision ending the episode at step k is charged only {cfg.reward_crash_remaining} x "
+        f"the time cost of the {cfg.max_cycles} - k steps it skips, so crashing early scores better than surviving "
+        f"without a capture (docs/learned_agents.md); the default is reward_crash_remaining={CRASH_REMAINING}",
         UserWarning, stacklevel=3)
     return True
 
