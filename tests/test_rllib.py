@@ -70,15 +70,15 @@ def test_resume_without_trust_is_refused_naming_the_checkpoint(run_dir, capsys):
 
 
 def test_the_readme_commands_run_as_written_from_another_directory(tmp_path):
-    """README's train, resume and benchmark lines (relative --out runs/...), from a temporary working directory:
-    Ray's save_to_path took the relative path for a URI ("URI has empty scheme") before."""
+    """The docs' train, resume and benchmark lines (docs/rl_libraries.md; relative --out runs/...), from a temporary
+    working directory: Ray's save_to_path took the relative path for a URI ("URI has empty scheme") before."""
     import os
     import shlex
     import subprocess
     import sys
 
     (tmp_path / "scripts").symlink_to(ROOT / "scripts", target_is_directory=True)
-    lines = [ln for ln in (ROOT / "README.md").read_text().splitlines()
+    lines = [ln for ln in (ROOT / "docs" / "rl_libraries.md").read_text().splitlines()
              if "scripts/train_rllib.py --scenario hunt_corners" in ln or "rllib:runs/rllib_hunt_corners" in ln]
     assert len(lines) == 3
     short = {0: [*TINY, "--iterations", "1"], 1: [*TINY, "--iterations", "2"],
