@@ -256,3 +256,23 @@ def test_train_resume_and_files(tmp_path):
     assert [h["timesteps"] for h in rec2["history"]] == [first, rec2["timesteps_done"]]
     LearnedPolicy.load(out)  # the checkpoint still loads
     assert not [p for p in tmp_path.iterdir() if p.name.endswith(".tmp")]
+
+
+def test_evaluate_applies_set_on_top_of_the_models_config(tmp_path, capsys):
+    """`train.py --evaluate MODEL --set FIELD=VALUE` evaluates under that field (it was silently ignored), and the
+    eval record names it."""
+    import shutil
+    from pathlib import Path
+
+    from baselines.learn.train import main
+
+    models = Path(__file__).resolve().parents[1] / "models"
+    for ext in ("zip", "json"):
+        shutil.copy(models / f"ppo_targets_evade_small.{ext}", tmp_path / f"m.{ext}")
+    main(["--evaluate", str(tmp_path / "m"), "--against", "ipf", "--eval-episodes", "2", "--set", "max_cycles=6"])
+    rec = json.loads((tmp_path / "m_eval.json").read_text())
+    assert rec["overrides"] == {"max_cycles": "6"}
+    assert all(r["hunting_time_s"] <= 6 * 0.5 for r in rec["results"].values())
+    with pytest.raises(SystemExit):
+        main(["--evaluate", str(tmp_path / "m"), "--set", "max_cycles=-1"])
+    assert "max_cycles" in capsys.readouterr().err

@@ -71,7 +71,10 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     ap.add_argument("--verbose", type=int, default=0, help="SB3 verbosity (1 prints the logger tables)")
     a = ap.parse_args(argv)
     if a.evaluate:
-        return _evaluate(a)
+        try:
+            return _evaluate(a, parse_overrides(a.set))
+        except ValueError as e:  # a bad --set value or a model file that does not fit, named: one line
+            ap.error(str(e))
     if a.team is None or a.out is None:
         ap.error("--team and --out are required for training")
     from baselines.learn.sb3.training import train  # SB3 and torch: only now
@@ -91,7 +94,7 @@ def main(argv: list[str] | None = None, prog: str | None = None) -> int:
     return 0
 
 
-def _evaluate(a) -> int:
+def _evaluate(a, overrides: dict) -> int:
     import time
 
     from baselines.bench.atomic import write_json
@@ -99,12 +102,13 @@ def _evaluate(a) -> int:
     from baselines.learn.sb3.training import compare
 
     t = time.perf_counter()
-    res = compare(a.evaluate, [n for n in a.against.split(",") if n], episodes=a.eval_episodes)
+    res = compare(a.evaluate, [n for n in a.against.split(",") if n], episodes=a.eval_episodes, overrides=overrides)
     for name, r in res.items():
         print(f"{name:32s} success_rate={r['success_rate']:.3f} hunting_time_s={r['hunting_time_s']:.1f} "
               f"captures={r['captures']:.2f} collisions={r['collisions']:.2f} (n={r['episodes']})")
     zip_path, _ = model_paths(a.evaluate)
-    write_json(zip_path.with_name(zip_path.stem + "_eval.json"), {"seed": 20_000, "results": res})
+    write_json(zip_path.with_name(zip_path.stem + "_eval.json"),
+               {"seed": 20_000, "overrides": {k: repr(v) for k, v in overrides.items()}, "results": res})
     print(f"[evaluate] {time.perf_counter() - t:.0f} s")
     return 0
 

@@ -222,8 +222,9 @@ def train(team: str, scenario: str, algo: str, timesteps: int, seed: int, out: s
 
 
 def compare(model_path: str, others: list[str], episodes: int = 50, seed: int = 20_000,
-            deterministic: bool = True) -> dict[str, Any]:
-    """Evaluate a trained model and scripted policies on the model's own scenario, same seeds.
+            deterministic: bool = True, overrides: dict[str, Any] | None = None) -> dict[str, Any]:
+    """Evaluate a trained model and scripted policies on the model's own scenario, same seeds; `overrides`
+    (e.g. `capture_rule="hull"`) go on top of the config the model was trained with.
 
     Pursuer model: success rate of the model and of each of `others` (e.g. random, ipf, pf) as the pursuers.
     Target model: for each pursuer policy in `others`, its capture rate against the learned targets and against
@@ -232,7 +233,7 @@ def compare(model_path: str, others: list[str], episodes: int = 50, seed: int = 
     zip_path, json_path = model_paths(model_path)
     meta = checkpoint.read_json(json_path, "the model's record")
     tr = meta["train"]
-    cfg = build_config(tr["scenario"], tr["team"], tr.get("overrides"))
+    cfg = build_config(tr["scenario"], tr["team"], {**(tr.get("overrides") or {}), **(overrides or {})})
     learned = LearnedPolicy.load(zip_path, algo=tr["algo"], deterministic=deterministic)
     out: dict[str, Any] = {}
     if tr["team"] == "pursuers":
