@@ -228,6 +228,21 @@ def test_table_has_paper_numbers_and_ratios():
     assert "mostly 100% per batch" in other
 
 
+def test_table_names_the_capture_rule_and_shows_pinned_fraction_with_learned_targets():
+    recs = {"ipf": [_rec(s, True, 850.0, 680.0) | {"pinned_fraction": 0.25 * s} for s in range(3)]}
+    pol = {k: summarize(v) for k, v in recs.items()}
+    assert pol["ipf"]["pinned_fraction"] == pytest.approx(0.25)
+    assert [e["pinned_fraction"] for e in pol["ipf"]["episodes"]] == [0.0, 0.25, 0.5]
+    results = {"scenario": "comparison", "capture_rule": "surround", "episodes": 3, "seed": 0, "policies": pol,
+               "wilcoxon": wilcoxon_table(recs, "ipf")}
+    builtin = report.format_table({**results, "targets": "built-in"})
+    assert "capture rule `surround`" in builtin and "pinned" not in builtin
+    learned = report.format_table({**results, "targets": "ppo:m@12345678"})
+    header, rule, row = learned.splitlines()[2:5]
+    assert "| pinned fraction |" in header and "| 0.250 |" in row
+    assert header.count("|") == rule.count("|") == row.count("|")
+
+
 def test_atomic_write_replaces_whole_file(tmp_path):
     p = tmp_path / "sub" / "x.json"
     atomic.write_json(p, {"a": 1})
