@@ -108,14 +108,17 @@ def test_roster_tells_unknown_from_broken():
     assert not r2.broken.any() and v.known.tolist() == [True, False, False]
 
 
-def test_comm_components_from_the_working_rows():
-    env = auv_hunt_env.parallel_env("comparison", comm_range=30.0)
+@pytest.mark.parametrize("pad", [{}, {"obs_max_auvs": 8}])
+def test_comm_components_from_the_working_rows(pad):
+    """Also with padded observations, whose teammate rows are one column wider (they were read 5 wide)."""
+    env = auv_hunt_env.parallel_env("comparison", comm_range=30.0, **pad)
     obs, _ = env.reset(seed=1)
     names = sorted(obs, key=lambda k: int(k.split("_")[1]))
     batch = np.array([obs[k] for k in names], np.float64)
     pol = baselines.make("ipf", config=env.config)
-    labels, shows = comm_components(batch, np.arange(6), 6, pol._o_mates)
+    labels, shows = comm_components(batch, np.arange(6), 6, pol._o_mates, pol._w_mates)
     groups = env.perception.groups
+    assert len(set(groups.tolist())) > 1  # the test needs more than one group
     assert labels.tolist() == groups.tolist()
     assert all(shows[i, j] == (groups[i] == groups[j]) for i in range(6) for j in range(6))
 

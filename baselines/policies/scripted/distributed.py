@@ -102,7 +102,8 @@ class Decentralised:
         self.root = cls(config, **params)
         self.config, self.layout = self.root.config, self.root.layout
         self.n_auvs = self.config.n_auvs
-        self._o_mates = self.layout.parts["teammates"][0].start
+        mates = self.layout.parts["teammates"]
+        self._o_mates, self._w_mates = mates[0].start, mates[1][1]  # start and row width (padded: + present)
         c = self.config
         self._margin = c.max_body_speed * (2.0 * c.dt + c.share_delay) + 4.0 * c.position_noise
         self.reset()
@@ -132,7 +133,7 @@ class Decentralised:
     def act(self, observations: dict) -> dict:
         present, names = _present(tuple(observations))
         batch = np.array([observations[k] for k in names], dtype=np.float64)
-        labels, rows_known = comm_components(batch, present, self.n_auvs, self._o_mates)
+        labels, rows_known = comm_components(batch, present, self.n_auvs, self._o_mates, self._w_mates)
         first = self._of[present[0]]
         if labels.max() == labels[0] and all(self._of[i] is first for i in present):  # one group, as before
             groups, beliefs = [np.arange(len(present))], [first]
@@ -190,10 +191,10 @@ class Decentralised:
 
 
 @njit
-def comm_components(batch, present, n_auvs, o_mates):
+def comm_components(batch, present, n_auvs, o_mates, w_mates):
     """(P,) group label (lowest member's AUV index) of each observer, and (P, A) which AUVs each observer's
-    teammate rows show (nonzero) plus itself. Observer i hears j when its row of j says working; groups
-    are the connected components of "i hears j or j hears i" among the present AUVs."""
+    teammate rows (from `o_mates`, `w_mates` wide) show (nonzero) plus itself. Observer i hears j when its row
+    of j says working; groups are the connected components of "i hears j or j hears i" among the present AUVs."""
     P = len(present)
     row_of, parent = np.empty(n_auvs, np.int64), np.empty(P, np.int64)
     for j in range(n_auvs):
@@ -209,9 +210,7 @@ def comm_components(batch, present, n_auvs, o_mates):
         for j in range(n_auvs):
             if j == i:
                 continue
-            # NOTE: the width of an unpadded row; a padded layout's rows are one wider (`present`), so there
-            # this misreads them (known, left as is: fixing it changes padded, range-limited decisions)
-            c = o_mates + N_TEAMMATE_COLUMNS * k
+            c = o_mates + w_mates * k
             k += 1
             nz = False
             for q in range(N_TEAMMATE_COLUMNS):
